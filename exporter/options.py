@@ -1,0 +1,27 @@
+"""Typed export options: the operator turns its properties into one of these."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    # The inverse of the importer's conversion with the same strings: Blender (x, y, z) -> file (x, z, y).
+    axis_forward: str = "-Z"
+    axis_up: str = "Y"
+    global_scale: float = 1.0
+    selection_only: bool = False
+    visible_only: bool = False
+    collection: str = ""  # export only this collection (by name) when set
+    apply_modifiers: bool = True
+    triangulate: bool = False
+    export_normals: bool = True
+    export_uvs: bool = True
+    export_colors: bool = True
+    export_materials: bool = True
+    copy_images: bool = False
+    export_skin: bool = True
+    export_animation: bool = True
+    format: str = "txt"  # "txt", "bin", "tzip" or "bzip"
+    float_size: int = 32  # 32 or 64
