@@ -1,0 +1,149 @@
+"""Decide which frames become bones, and of which armature (bpy-free).
+
+Rules (issue 4):
+- Frames named by any mesh's SkinWeights are bones. So are their ancestors up to the
+  first common frame of the skeleton, and every frame on those paths. Other frames
+  (including the skinned mesh's own frame, unless it lies on such a path) stay objects.
+- Meshes that share a bone name belong to the same skeleton; skeletons whose bone sets
+  overlap are merged, so each connected skeleton gives exactly one armature.
+- SkinWeights naming a frame that does not exist: the bone is reported in
+  ``SkeletonPlan.missing`` (the importer warns and still creates the vertex group, so
+  the weights survive, e.g. anim_test.x names 4 bones of which 2 exist).
+- When several frames share a name, SkinWeights refer to the first one in file order
+  (depth first), as the D3DX frame search does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..xfile_core.model import Frame, Mesh, Scene  # noqa: TID252 (the extension needs relative imports)
+
+
+@dataclass
+class SkeletonPlan:
+    """One armature: its bones in parent-before-child order and the meshes it deforms."""
+
+    bones: list[Frame] = field(default_factory=list)
+    parents: list[int] = field(default_factory=list)  # index into ``bones``, -1 for a root
+    root_parent: Frame | None = None  # the non-bone frame above the root bone, if any
+    meshes: list[Mesh] = field(default_factory=list)
+    named: set[str] = field(default_factory=set)  # bone names SkinWeights refer to
+    missing: list[str] = field(default_factory=list)  # names SkinWeights use with no frame
+
+    @property
+    def name(self) -> str:
+        """A name for the armature: its root bone's name."""
+        return (self.bones[0].name if self.bones and self.bones[0].name else None) or "Armature"
+
+
+def _frame_tables(scene: Scene) -> tuple[dict[str, Frame], dict[int, Frame | None], list[Frame]]:
+    by_name: dict[str, Frame] = {}
+    parent: dict[int, Frame | None] = {}
+    order: list[Frame] = []
+    for frame, par in scene.all_frames():
+        parent[id(frame)] = par
+        order.append(frame)
+        if frame.name is not None:
+            by_name.setdefault(frame.name, frame)
+    return by_name, parent, order
+
+
+def _ancestry(frame: Frame, parent: dict[int, Frame | None]) -> list[Frame]:
+    """The frame and its ancestors, root last."""
+    chain = [frame]
+    while (p := parent[id(chain[-1])]) is not None:
+        chain.append(p)
+    return chain
+
+
+def _bone_set(named: list[Frame], parent: dict[int, Frame | None]) -> tuple[set[int], Frame | None]:
+    """Ids of the named frames plus every frame up to their first common ancestor."""
+    chains = [_ancestry(f, parent) for f in named]
+    # The first common frame: the deepest frame present in every ancestry.
+    common = set(map(id, chains[0]))
+    for ch in chains[1:]:
+        common &= set(map(id, ch))
+    lca = next((f for f in chains[0] if id(f) in common), None)
+    ids: set[int] = set()
+    for ch in chains:
+        for f in ch:
+            ids.add(id(f))
+            if f is lca:
+                break
+    return ids, lca
+
+
+def plan_skeletons(scene: Scene) -> list[SkeletonPlan]:
+    """Group the skinned meshes into skeletons and list each skeleton's bones."""
+    by_name, parent, order = _frame_tables(scene)
+    meshes = [m for m in scene.all_meshes() if m.skin_weights]
+    if not meshes:
+        return []
+
+    # Union meshes that name a common bone; then merge groups whose bone sets overlap.
+    groups: list[tuple[list[Mesh], set[str]]] = []
+    for mesh in meshes:
+        names = {sw.bone for sw in mesh.skin_weights}
+        groups.append(([mesh], names))
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(groups)):
+            for j in range(i + 1, len(groups)):
+                if groups[i][1] & groups[j][1]:
+                    groups[i] = (groups[i][0] + groups[j][0], groups[i][1] | groups[j][1])
+                    del groups[j]
+                    merged = True
+                    break
+            if merged:
+                break
+
+    plans: list[SkeletonPlan] = []
+    for group_meshes, names in groups:
+        found = [by_name[n] for n in sorted(names) if n in by_name]
+        missing = sorted(n for n in names if n not in by_name)
+        plan = SkeletonPlan(meshes=group_meshes, named=set(names), missing=missing)
+        if found:
+            ids, _ = _bone_set(found, parent)
+            plan_ids = ids
+            plan.bones = [f for f in order if id(f) in plan_ids]  # file order: parents first
+            plans.append(plan)
+        else:
+            plans.append(plan)  # no bone exists: vertex groups only
+
+    # Two groups whose bone sets overlap through shared ancestors become one armature.
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(plans)):
+            for j in range(i + 1, len(plans)):
+                a, b = plans[i], plans[j]
+                ia, ib = set(map(id, a.bones)), set(map(id, b.bones))
+                if ia & ib:
+                    named_frames = [f for f in a.bones + b.bones if f.name in (a.named | b.named)]
+                    ids, _ = _bone_set(named_frames, parent)
+                    a.bones = [f for f in order if id(f) in ids]
+                    a.meshes += b.meshes
+                    a.named |= b.named
+                    a.missing = sorted(set(a.missing) | set(b.missing))
+                    del plans[j]
+                    merged = True
+                    break
+            if merged:
+                break
+
+    for plan in plans:
+        index = {id(f): k for k, f in enumerate(plan.bones)}
+        plan.parents = [index.get(id(parent[id(f)]), -1) if parent[id(f)] is not None else -1
+                        for f in plan.bones]
+        if plan.bones:
+            plan.root_parent = parent[id(plan.bones[0])]
+    return plans
+
+
+def bone_frame_ids(plans: list[SkeletonPlan]) -> set[int]:
+    """``id(frame)`` of every frame that becomes a bone (the hierarchy pass skips them)."""
+    return {id(f) for plan in plans for f in plan.bones}
