@@ -1,0 +1,15 @@
+"""DirectX .x import and export. Registration only: the work lives in the submodules."""
+
+from . import cli, file_handler, operators
+
+_MODULES = (operators, file_handler, cli)
+
+
+def register():
+    for module in _MODULES:
+        module.register()
+
+
+def unregister():
+    for module in reversed(_MODULES):
+        module.unregister()

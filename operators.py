@@ -1,0 +1,225 @@
+"""Import and export operators: properties -> typed options; errors -> reports.
+
+No ``from __future__ import annotations`` here: Blender reads the property
+annotations as live objects. The importer, exporter and codec are imported
+in ``execute()`` so that enabling the add-on stays cheap.
+"""
+
+import dataclasses
+import os
+
+import bpy
+from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper, orientation_helper
+
+FORMAT_ITEMS = [
+    ("txt", "Text", "Plain text (xof ... txt)"),
+    ("bin", "Binary", "Binary tokens (xof ... bin)"),
+    ("tzip", "Compressed Text", "MSZIP-compressed text (xof ... tzip)"),
+    ("bzip", "Compressed Binary", "MSZIP-compressed binary (xof ... bzip)"),
+]
+FLOAT_ITEMS = [
+    ("32", "32-bit", "Single-precision floats, what most DirectX 9 tools expect"),
+    ("64", "64-bit", "Double-precision floats"),
+]
+BONE_AXES_ITEMS = [
+    ("CHILD", "Point at Child", "Bone tails point at their only child, like bones built in Blender"),
+    ("FILE", "Keep File Axes", "Keep the bone orientation the file's frame matrices give"),
+]
+
+
+def options_from_properties(op: bpy.types.Operator, options_cls: type):
+    """Build the frozen options dataclass from the operator properties of the same names."""
+    values = {}
+    for f in dataclasses.fields(options_cls):
+        # Cast to the dataclass default's type: enum strings such as "32" become ints.
+        values[f.name] = type(f.default)(getattr(op, f.name))
+    return options_cls(**values)
+
+
+def _reasons(errors: list[str], warnings: dict[str, None], report) -> None:
+    for w in warnings:
+        report({'WARNING'}, w)
+    for e in errors:
+        report({'ERROR'}, e)
+
+
+@orientation_helper(axis_forward='-Z', axis_up='Y')
+class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
+    """Import DirectX .x files (text, binary or compressed)"""
+
+    bl_idname = "import_scene.directx_x"
+    bl_label = "Import DirectX"
+    bl_options = {'REGISTER', 'UNDO', 'PRESET'}
+
+    filename_ext = ".x"
+    filter_glob: StringProperty(default="*.x", options={'HIDDEN'})
+    directory: StringProperty(subtype='DIR_PATH', options={'HIDDEN', 'SKIP_PRESET'})
+    files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={'HIDDEN', 'SKIP_PRESET'})
+
+    global_scale: FloatProperty(
+        name="Scale", description="Scale the whole scene by this factor",
+        default=1.0, min=1e-6, max=1e6, soft_min=0.001, soft_max=1000.0)
+    use_file_normals: BoolProperty(
+        name="File Normals",
+        description="Use the normals stored in the file as custom normals; off lets Blender compute them",
+        default=True)
+    merge_duplicates: BoolProperty(
+        name="Merge Split Vertices",
+        description="Weld the vertices that the file split at UV seams, using its VertexDuplicationIndices",
+        default=False)
+    empties_for_frames: BoolProperty(
+        name="Empties for Frames",
+        description="Create an empty for every frame that holds no mesh, so the hierarchy is kept",
+        default=True)
+    import_skin: BoolProperty(
+        name="Skin", description="Import SkinWeights as an armature with vertex groups", default=True)
+    bone_axes: EnumProperty(
+        name="Bone Axes", description="How to orient the bones built from frames",
+        items=BONE_AXES_ITEMS, default="CHILD")
+    import_animation: BoolProperty(
+        name="Animation", description="Import AnimationSets as actions", default=True)
+    ticks_per_second: FloatProperty(
+        name="Ticks per Second",
+        description="Key time units per second; 0 takes AnimTicksPerSecond from the file, or 4800 without it",
+        default=0.0, min=0.0, soft_max=10000.0)
+    key_times_are_frames: BoolProperty(
+        name="Key Times Are Frames",
+        description="Read key times as frame numbers, as FPS Creator and GameGuru files write them",
+        default=False)
+
+    def to_options(self):
+        """The typed ImportOptions for the current property values."""
+        from .importer.options import ImportOptions
+
+        return options_from_properties(self, ImportOptions)
+
+    def invoke(self, context, event):
+        return ImportHelper.invoke_popup(self, context)
+
+    def paths(self) -> list[str]:
+        """The files to import: every selected file, or ``filepath`` alone."""
+        names = [f.name for f in self.files if f.name]
+        if names:
+            return [os.path.join(self.directory, n) for n in names]
+        return [self.filepath]
+
+    def execute(self, context):
+        from .importer import import_file
+        from .xfile_core import XFileError
+
+        options = self.to_options()
+        paths = self.paths()
+        errors: list[str] = []
+        warnings: dict[str, None] = {}  # ordered set: each warning is reported once
+        wm = context.window_manager
+        wm.progress_begin(0, len(paths))
+        try:
+            for i, path in enumerate(paths):
+                try:
+                    result = import_file(context, path, options)
+                except (XFileError, OSError) as e:
+                    errors.append(str(e))
+                else:
+                    warnings.update(dict.fromkeys(result.warnings))
+                wm.progress_update(i + 1)
+        finally:
+            wm.progress_end()
+        _reasons(errors, warnings, self.report)
+        return {'CANCELLED'} if len(errors) == len(paths) else {'FINISHED'}
+
+
+@orientation_helper(axis_forward='-Z', axis_up='Y')
+class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
+    """Export the scene, the selection or a collection to a DirectX .x file"""
+
+    bl_idname = "export_scene.directx_x"
+    bl_label = "Export DirectX"
+    bl_options = {'PRESET'}
+
+    filename_ext = ".x"
+    filter_glob: StringProperty(default="*.x", options={'HIDDEN'})
+    # Set by Blender's Collection Exporters to the collection's name.
+    collection: StringProperty(
+        name="Source Collection", description="Export only this collection (empty: the scene)", default="")
+
+    global_scale: FloatProperty(
+        name="Scale", description="Scale the whole scene by this factor",
+        default=1.0, min=1e-6, max=1e6, soft_min=0.001, soft_max=1000.0)
+    selection_only: BoolProperty(
+        name="Selected Only", description="Export only the selected objects", default=False)
+    visible_only: BoolProperty(
+        name="Visible Only", description="Export only objects visible in the viewport", default=False)
+    apply_modifiers: BoolProperty(
+        name="Apply Modifiers", description="Export the evaluated meshes, with modifiers applied",
+        default=True)
+    triangulate: BoolProperty(
+        name="Triangulate", description="Write triangles only (some old loaders need them)", default=False)
+    export_normals: BoolProperty(
+        name="Normals", description="Write MeshNormals with the meshes' corner normals", default=True)
+    export_uvs: BoolProperty(
+        name="UVs", description="Write the active UV map as MeshTextureCoords", default=True)
+    export_colors: BoolProperty(
+        name="Vertex Colors", description="Write the active color attribute as MeshVertexColors",
+        default=True)
+    export_materials: BoolProperty(
+        name="Materials", description="Write materials and their base color textures", default=True)
+    copy_images: BoolProperty(
+        name="Copy Images", description="Copy the texture images next to the .x file", default=False)
+    export_skin: BoolProperty(
+        name="Skin", description="Write armatures as frames and vertex groups as SkinWeights", default=True)
+    export_animation: BoolProperty(
+        name="Animation", description="Write actions as AnimationSets", default=True)
+    format: EnumProperty(
+        name="Format", description="File encoding", items=FORMAT_ITEMS, default="txt")
+    float_size: EnumProperty(
+        name="Float Size", description="Size of floating-point numbers in the file", items=FLOAT_ITEMS,
+        default="32")
+
+    def to_options(self):
+        """The typed ExportOptions for the current property values."""
+        from .exporter.options import ExportOptions
+
+        return options_from_properties(self, ExportOptions)
+
+    def execute(self, context):
+        from .exporter import export_file
+        from .xfile_core import XFileError
+
+        options = self.to_options()
+        wm = context.window_manager
+        wm.progress_begin(0, 1)
+        try:
+            result = export_file(context, self.filepath, options)
+        except (XFileError, OSError) as e:
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        finally:
+            wm.progress_end()
+        _reasons([], dict.fromkeys(result.warnings), self.report)
+        return {'FINISHED'}
+
+
+def menu_func_import(self, context):
+    self.layout.operator(IMPORT_SCENE_OT_directx_x.bl_idname, text="DirectX (.x)")
+
+
+def menu_func_export(self, context):
+    self.layout.operator(EXPORT_SCENE_OT_directx_x.bl_idname, text="DirectX (.x)")
+
+
+classes = (IMPORT_SCENE_OT_directx_x, EXPORT_SCENE_OT_directx_x)
+
+
+def register() -> None:
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.TOPBAR_MT_file_import.append(menu_func_import)
+    bpy.types.TOPBAR_MT_file_export.append(menu_func_export)
+
+
+def unregister() -> None:
+    bpy.types.TOPBAR_MT_file_export.remove(menu_func_export)
+    bpy.types.TOPBAR_MT_file_import.remove(menu_func_import)
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

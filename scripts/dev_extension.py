@@ -1,0 +1,92 @@
+"""Load this checkout as an extension, exactly as Blender loads an installed one.
+
+Used by the test harness, ``samples/main_job.py`` and ``scripts/x_convert.py``.
+The checkout folder may have any name, so a temporary folder gets a symlink
+``io_scene_x`` -> the repository root and is registered as an extensions
+repository with module ``dev``; the add-on is then ``bl_ext.dev.io_scene_x``.
+
+Call :func:`isolate_user_resources` before the first ``import bpy``: it keeps
+module-mode Blender away from the user's preferences (blender-notes §0).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+EXTENSION_ID = "io_scene_x"
+REPO_MODULE = "dev"
+PACKAGE = f"bl_ext.{REPO_MODULE}.{EXTENSION_ID}"
+
+
+def isolate_user_resources() -> str:
+    """Point BLENDER_USER_RESOURCES at a fresh temp dir unless it is already set; return it."""
+    if "BLENDER_USER_RESOURCES" not in os.environ:
+        os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="io_scene_x-user-")
+    return os.environ["BLENDER_USER_RESOURCES"]
+
+
+def running_as_module() -> bool:
+    """True in the PyPI ``bpy`` module, False inside a Blender binary."""
+    import bpy
+
+    return bool(getattr(bpy.app, "module", not bpy.app.binary_path))
+
+
+@dataclass
+class DevExtension:
+    """An enabled development extension; pass it to :func:`disable`."""
+
+    module: ModuleType
+    repo_dir: str
+    repo_name: str
+
+    @property
+    def package(self) -> str:
+        return self.module.__name__
+
+
+def raise_error(ex: Exception) -> None:
+    """An addon_utils handle_error that raises."""
+    # addon_utils' default handler prints the traceback and carries on; a dev harness must stop.
+    raise ex
+
+
+def enable(repo_root: Path = REPO_ROOT) -> DevExtension:
+    """Register a temp extensions repo holding ``io_scene_x`` -> repo_root and enable the add-on."""
+    import addon_utils
+    import bpy
+
+    repo_dir = tempfile.mkdtemp(prefix="io_scene_x-repo-")
+    os.symlink(Path(repo_root).resolve(), os.path.join(repo_dir, EXTENSION_ID), target_is_directory=True)
+    repos = bpy.context.preferences.extensions.repos
+    stale = [r for r in repos if r.module == REPO_MODULE]
+    for r in stale:
+        repos.remove(r)
+    repo = repos.new(name="io_scene_x dev", module=REPO_MODULE, custom_directory=repo_dir)
+    mod = addon_utils.enable(PACKAGE, default_set=True, handle_error=raise_error)
+    if mod is None:
+        raise RuntimeError(f"could not enable {PACKAGE} from {repo_root}")
+    return DevExtension(importlib.import_module(PACKAGE), repo_dir, repo.name)
+
+
+def disable(ext: DevExtension) -> None:
+    """Disable the add-on and drop its repo; 4.2 segfaults at exit if its operators stay registered."""
+    import addon_utils
+    import bpy
+
+    # Removing the repository disables its extensions (and disabling first would make it print
+    # "not enabled"); the explicit disable covers a repo that is already gone.
+    repos = bpy.context.preferences.extensions.repos
+    for r in [r for r in repos if r.module == REPO_MODULE]:
+        repos.remove(r)
+    if getattr(sys.modules.get(PACKAGE), "__addon_enabled__", False):
+        addon_utils.disable(PACKAGE, default_set=True, handle_error=raise_error)
+    shutil.rmtree(ext.repo_dir, ignore_errors=True)

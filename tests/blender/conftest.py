@@ -1,0 +1,46 @@
+"""The Blender-side harness: the real bpy module with this checkout enabled as an extension.
+
+The extension is loaded exactly as Blender loads an installed one (see
+scripts/dev_extension.py): as ``bl_ext.dev.io_scene_x`` from a temporary
+extensions repository, whatever the checkout folder is called.
+"""
+
+from __future__ import annotations
+
+import dev_extension
+
+# Before the first `import bpy`: keep module-mode Blender away from the user's preferences.
+dev_extension.isolate_user_resources()
+
+import bpy
+import pytest
+
+
+@pytest.fixture(scope="session")
+def dev_ext():
+    """The enabled development extension; disabled and its repo removed at session end.
+
+    Leaving its operators registered makes bpy 4.2 segfault at interpreter exit.
+    """
+    ext = dev_extension.enable()
+    yield ext
+    dev_extension.disable(ext)
+
+
+@pytest.fixture(scope="session")
+def addon(dev_ext):
+    """The enabled add-on package, ``bl_ext.dev.io_scene_x``."""
+    return dev_ext.module
+
+
+@pytest.fixture
+def clean_scene():
+    """An empty scene; read_factory_settings would also drop the extension from the preferences."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    return bpy.context.scene
+
+
+@pytest.fixture
+def xdir(tmp_path):
+    """A directory for the files a test writes."""
+    return tmp_path
