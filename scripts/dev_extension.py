@@ -90,3 +90,11 @@ def disable(ext: DevExtension) -> None:
     if getattr(sys.modules.get(PACKAGE), "__addon_enabled__", False):
         addon_utils.disable(PACKAGE, default_set=True, handle_error=raise_error)
     shutil.rmtree(ext.repo_dir, ignore_errors=True)
+
+
+def blender_ext_tool() -> str:
+    """Path of Blender's own extension tool, ``bl_pkg/cli/blender_ext.py``."""
+    import bpy  # noqa: F401  (puts addons_core, which holds bl_pkg, on sys.path)
+    import bl_pkg
+
+    return os.path.join(os.path.dirname(bl_pkg.__file__), "cli", "blender_ext.py")
