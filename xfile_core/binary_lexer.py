@@ -1,0 +1,100 @@
+"""Binary `.x` lexer (FORMAT.md §3): WORD token codes to the shared token stream."""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+
+from . import tokens as T
+from .errors import XFileError
+
+_KEYWORD_CODES = {40: "WORD", 41: "DWORD", 42: "FLOAT", 43: "DOUBLE", 44: "CHAR", 45: "UCHAR", 46: "SWORD",
+                  47: "SDWORD", 48: "VOID", 49: "STRING", 50: "UNICODE", 51: "CSTRING"}
+_PUNCT_CODES = {10: T.OBRACE, 11: T.CBRACE, 12: T.OPAREN, 13: T.CPAREN, 14: T.OBRACKET, 15: T.CBRACKET,
+                16: None, 17: None, 18: T.DOT, 19: T.COMMA, 20: T.SEMICOLON}
+_PUNCT_TEXT = {T.OBRACE: "{", T.CBRACE: "}", T.OPAREN: "(", T.CPAREN: ")", T.OBRACKET: "[",
+               T.CBRACKET: "]", T.DOT: ".", T.COMMA: ",", T.SEMICOLON: ";"}
+
+
+def guid_from_bytes(raw: bytes) -> str:
+    """Windows GUID memory layout (Data1 DWORD, Data2/3 WORD, Data4 bytes) to its text form."""
+    d1, d2, d3 = struct.unpack_from("<IHH", raw)
+    d4 = raw[8:16].hex().upper()
+    return f"{d1:08X}-{d2:04X}-{d3:04X}-{d4[:4]}-{d4[4:]}"
+
+
+class BinaryLexer:
+    """Tokens from the binary encoding. Offsets in messages count from the file's first byte."""
+
+    def __init__(self, data: bytes, source: str = "", float_size: int = 32, start: int = 0,
+                 base: int = 0) -> None:
+        self.data = data
+        self.source = source
+        self.pos = start
+        self.base = base
+        self.float_dtype = np.dtype("<f4") if float_size == 32 else np.dtype("<f8")
+
+    def error(self, message: str, offset: int) -> XFileError:
+        return XFileError(message, source=self.source, offset=offset + self.base)
+
+    def _need(self, pos: int, size: int, what: str) -> None:
+        if pos + size > len(self.data):
+            raise self.error(f"{what} truncated: needs {size} bytes, {len(self.data) - pos} remain", pos)
+
+    def next(self) -> tuple:
+        data, pos = self.data, self.pos
+        if pos >= len(data):
+            return (T.EOF_, None, pos)
+        if pos + 2 > len(data):
+            raise self.error("token truncated: one byte left where a 2-byte token code is expected", pos)
+        (code,) = struct.unpack_from("<H", data, pos)
+        body = pos + 2
+        if code == 1 or code == 2:  # NAME, STRING
+            self._need(body, 4, "name length" if code == 1 else "string length")
+            (count,) = struct.unpack_from("<I", data, body)
+            self._need(body + 4, count, "name" if code == 1 else "string")
+            text = data[body + 4:body + 4 + count].decode("latin-1")
+            end = body + 4 + count
+            if code == 1:
+                self.pos = end
+                return (T.NAME, text, pos)
+            self._need(end, 2, "string terminator")
+            (term,) = struct.unpack_from("<H", data, end)
+            if term not in (19, 20):
+                raise self.error(f"expected ';' or ',' token after a string, found token code {term}", end)
+            self.pos = end + 2
+            return (T.STRING, text.rstrip("\x00"), pos)
+        if code == 3:  # INTEGER
+            self._need(body, 4, "integer")
+            self.pos = body + 4
+            return (T.NUMBERS, np.frombuffer(data, "<u4", 1, body).astype(np.int64), pos)
+        if code == 5:  # GUID
+            self._need(body, 16, "GUID")
+            self.pos = body + 16
+            return (T.GUID, guid_from_bytes(data[body:body + 16]), pos)
+        if code == 6 or code == 7:  # INTEGER_LIST, FLOAT_LIST
+            self._need(body, 4, "list length")
+            (count,) = struct.unpack_from("<I", data, body)
+            dtype = np.dtype("<u4") if code == 6 else self.float_dtype
+            what = "integer list" if code == 6 else "float list"
+            self._need(body + 4, count * dtype.itemsize, what)
+            values = np.frombuffer(data, dtype, count, body + 4)
+            self.pos = body + 4 + count * dtype.itemsize
+            return (T.NUMBERS, values, pos)
+        if code in _PUNCT_CODES:
+            kind = _PUNCT_CODES[code]
+            if kind is None:  # '<' '>' only occur around GUIDs in text
+                raise self.error(f"unexpected angle bracket token {code}", pos)
+            self.pos = body
+            return (kind, _PUNCT_TEXT[kind], pos)
+        if code == 31:
+            self.pos = body
+            return (T.TEMPLATE, "template", pos)
+        if code == 52:
+            self.pos = body
+            return (T.ARRAY, "array", pos)
+        if code in _KEYWORD_CODES:
+            self.pos = body
+            return (T.TYPE, _KEYWORD_CODES[code], pos)
+        raise self.error(f"unknown binary token code {code}", pos)

@@ -1,0 +1,434 @@
+"""Tokens to the generic tree, driven by the template registry.
+
+Numbers are drawn from a flat stream (FORMAT.md §3: list boundaries carry no
+meaning): all consecutive NUMBERS tokens are merged into one numpy buffer, and
+members take slices of it. Arrays of numeric structs are cut out of that buffer
+in one step when their elements have one size, and scanned once otherwise.
+Object nesting uses an explicit stack, so deep files cannot overflow Python's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import tokens as T
+from .errors import XFileError
+from .templates import (
+    FLOAT_TYPES,
+    INT_TYPES,
+    MAX_TEMPLATE_DEPTH,
+    PRIMITIVES,
+    STRING_TYPES,
+    Member,
+    Template,
+    TemplateRegistry,
+)
+from .text_lexer import TextLexer
+from .tree import DataObject, Document, Reference, Rows
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """How a numeric struct flattens: ``prefix`` numbers (the count at ``count_at``), then
+    ``count`` numbers, then ``suffix`` numbers. ``count_at`` is None for fixed-size structs."""
+
+    prefix: int
+    count_at: int | None
+    suffix: int
+
+
+class Parser:
+    def __init__(self, lexer, registry: TemplateRegistry, doc: Document) -> None:
+        self.lex = lexer
+        self.registry = registry
+        self.doc = doc
+        self.tok = lexer.next()
+        self.buf: np.ndarray = np.zeros(0)
+        self.bufpos = 0
+        self.buf_offset = 0
+        self._layouts: dict[int, _Layout | None] = {}
+
+    # -- tokens ---------------------------------------------------------------------------
+    def error(self, message: str, offset: int | None = None) -> XFileError:
+        return self.lex.error(message, self.tok[2] if offset is None else offset)
+
+    def advance(self) -> tuple:
+        tok = self.tok
+        self.tok = self.lex.next()
+        return tok
+
+    def skip_separators(self) -> None:
+        while self.tok[0] in T.SEPARATORS:
+            self.tok = self.lex.next()
+
+    def expect(self, kind: int, context: str) -> tuple:
+        if self.tok[0] != kind:
+            raise self.error(f"expected {T.NAMES[kind]} {context}, found {T.describe(self.tok)}")
+        return self.advance()
+
+    # -- the number stream ----------------------------------------------------------------
+    def _fill(self) -> None:
+        """Merge every following NUMBERS token (separators between them allowed) into the buffer."""
+        self.skip_separators()
+        parts = []
+        self.buf_offset = self.tok[2]
+        while self.tok[0] == T.NUMBERS:
+            parts.append(self.tok[1])
+            self.tok = self.lex.next()
+            self.skip_separators()
+        if not parts:
+            self.buf, self.bufpos = np.zeros(0), 0
+            return
+        if len(parts) == 1:
+            merged = parts[0]
+        elif all(p.dtype.kind in "iu" for p in parts):
+            merged = np.concatenate([p.astype(np.int64) for p in parts])
+        else:
+            merged = np.concatenate([p.astype(np.float64) for p in parts])
+        self.buf, self.bufpos = merged, 0
+
+    def remaining_numbers(self) -> np.ndarray:
+        if self.bufpos >= len(self.buf):
+            self._fill()
+        return self.buf[self.bufpos:]
+
+    def take(self, n: int, what: str) -> np.ndarray:
+        """The next ``n`` numbers; a count larger than what follows is an error, not an allocation."""
+        avail = self.remaining_numbers()
+        if n > len(avail):
+            if len(avail) == 0:
+                raise self.error(f"expected a number for {what}, found {T.describe(self.tok)}")
+            raise self.error(f"expected {n} numbers for {what}, only {len(avail)} follow", self.buf_offset)
+        self.bufpos += n
+        return avail[:n]
+
+    def numbers_left(self) -> int:
+        return len(self.buf) - self.bufpos
+
+    def take_string(self, what: str) -> str:
+        if self.numbers_left():
+            raise self.error(f"expected a string for {what}, found number {self.buf[self.bufpos]:g}",
+                             self.buf_offset)
+        self.skip_separators()
+        if self.tok[0] != T.STRING:
+            raise self.error(f"expected a string for {what}, found {T.describe(self.tok)}")
+        return self.advance()[1]
+
+    # -- templates -------------------------------------------------------------------------
+    def parse_template(self) -> Template:
+        self.advance()  # 'template'
+        name = self.expect(T.NAME, "after 'template'")[1]
+        self.expect(T.OBRACE, f"after 'template {name}'")
+        guid = self.advance()[1] if self.tok[0] == T.GUID else None
+        template = Template(name=name, guid=guid)
+        while self.tok[0] in (T.ARRAY, T.TYPE, T.NAME):
+            template.members.append(self._template_member(template))
+        if self.tok[0] == T.OBRACKET:
+            template.restriction = self._restriction(name)
+        self.expect(T.CBRACE, f"to close template {name}")
+        template.depth = 1 + max((m.ref.depth for m in template.members if m.ref), default=0)
+        if template.depth > MAX_TEMPLATE_DEPTH:
+            raise self.error(f"template {name} nests structs {template.depth} deep (at most "
+                             f"{MAX_TEMPLATE_DEPTH})")
+        return template
+
+    def _template_member(self, template: Template) -> Member:
+        is_array = self.tok[0] == T.ARRAY
+        if is_array:
+            self.advance()
+        type_tok = self.advance()
+        if type_tok[0] not in (T.TYPE, T.NAME):
+            raise self.error(f"expected a member type in template {template.name}", type_tok[2])
+        type_name = type_tok[1].upper() if type_tok[1].upper() in PRIMITIVES else type_tok[1]
+        ref = None
+        if type_name not in PRIMITIVES:
+            ref = self.registry.get(type_name)
+            if ref is None or ref.name.lower() == template.name.lower():
+                raise self.error(f"template {template.name}: member type {type_name!r} is not a declared "
+                                 f"template", type_tok[2])
+        name = self.expect(T.NAME, f"for a member name in template {template.name}")[1]
+        dims: list[int | str] = []
+        while self.tok[0] == T.OBRACKET:
+            self.advance()
+            if self.tok[0] == T.NUMBERS and len(self.tok[1]) == 1:
+                dims.append(int(self.advance()[1][0]))
+            elif self.tok[0] == T.NAME:
+                ref_name = self.advance()[1]
+                if not any(m.name == ref_name for m in template.members):
+                    raise self.error(f"template {template.name}: array {name} is sized by {ref_name!r}, "
+                                     f"which is not an earlier member")
+                dims.append(ref_name)
+            else:
+                raise self.error(f"expected an array size in template {template.name}, "
+                                 f"found {T.describe(self.tok)}")
+            self.expect(T.CBRACKET, f"after the size of {template.name}.{name}")
+        if is_array and not dims:
+            raise self.error(f"template {template.name}: array {name} has no size")
+        self.expect(T.SEMICOLON, f"after member {template.name}.{name}")
+        return Member(name=name, type=type_name, dims=tuple(dims), ref=ref)
+
+    def _restriction(self, name: str):
+        self.advance()  # '['
+        if self.tok[0] == T.DOT:
+            for _ in range(3):
+                self.expect(T.DOT, f"in the open restriction of template {name}")
+            self.expect(T.CBRACKET, f"to close the restriction of template {name}")
+            return "open"
+        allowed: list[tuple[str, str | None]] = []
+        while self.tok[0] in (T.NAME, T.TYPE):
+            child = self.advance()[1]
+            guid = self.advance()[1] if self.tok[0] == T.GUID else None
+            allowed.append((child, guid))
+            self.skip_separators()
+        self.expect(T.CBRACKET, f"to close the restriction of template {name}")
+        return allowed
+
+    # -- data ------------------------------------------------------------------------------
+    def parse_members(self, template: Template, owner: str) -> dict[str, Any]:
+        values: dict[str, Any] = {}
+        for member in template.members:
+            what = f"{template.name}.{member.name} of {owner}"
+            if member.dims:
+                values[member.name] = self._array(member, values, what)
+            else:
+                values[member.name] = self._single(member, what)
+        return values
+
+    def _single(self, member: Member, what: str):
+        kind = member.type
+        if kind in INT_TYPES:
+            return int(self.take(1, what)[0])
+        if kind in FLOAT_TYPES:
+            return float(self.take(1, what)[0])
+        if kind in STRING_TYPES:
+            return self.take_string(what)
+        if kind == "VOID":
+            return None
+        return self.parse_members(member.ref, what)
+
+    def _dims(self, member: Member, scope: dict, what: str) -> list[int]:
+        dims = []
+        for dim in member.dims:
+            if isinstance(dim, str):
+                value = scope.get(dim)
+                if not isinstance(value, int) or value < 0:
+                    raise self.error(f"array size {dim} = {value!r} for {what} is not a count")
+                dims.append(value)
+            else:
+                dims.append(dim)
+        return dims
+
+    def _array(self, member: Member, scope: dict, what: str):
+        dims = self._dims(member, scope, what)
+        n = int(np.prod(dims, dtype=np.int64)) if dims else 0
+        kind = member.type
+        if kind in INT_TYPES:
+            return self.take(n, what).astype(np.int64).reshape(dims)
+        if kind in FLOAT_TYPES:
+            return self.take(n, what).astype(np.float64).reshape(dims)
+        if kind in STRING_TYPES:
+            self._check_count(n, what)
+            return [self.take_string(what) for _ in range(n)]
+        layout = self.layout(member.ref)
+        if layout is None:
+            self._check_count(n, what)
+            return [self.parse_members(member.ref, what) for _ in range(n)]
+        return self._rows(member.ref, layout, n, what)
+
+    def _check_count(self, n: int, what: str) -> None:
+        remaining = len(self.lex.data) - self.lex.pos + 1
+        if n > remaining:
+            raise self.error(f"count {n} for {what} is larger than the {remaining} bytes that remain")
+
+    def _rows(self, template: Template, layout: _Layout, n: int, what: str) -> Rows:
+        if n == 0:
+            return Rows(template.name, np.zeros(0), np.zeros(1, dtype=np.int64))
+        if layout.count_at is None:
+            width = layout.prefix + layout.suffix
+            flat = self.take(n * width, what)
+            return Rows(template.name, flat, np.arange(n + 1, dtype=np.int64) * width)
+        avail = self.remaining_numbers()
+        if len(avail) < layout.prefix:
+            self.take(layout.prefix, what)  # raises with the right message
+        first = avail[layout.count_at]
+        width = layout.prefix + int(first) + layout.suffix
+        if first >= 0 and n * width <= len(avail):
+            counts = avail[layout.count_at:n * width:width]
+            if len(counts) == n and np.all(counts == first):
+                return Rows(template.name, self.take(n * width, what), np.arange(n + 1, dtype=np.int64) * width)
+        starts = _scan_ragged(avail.tolist(), n, layout)
+        if starts is None:
+            raise self.error(f"the {n} elements of {what} run past the numbers that follow", self.buf_offset)
+        return Rows(template.name, self.take(starts[-1], what), np.asarray(starts, dtype=np.int64))
+
+    def layout(self, template: Template) -> _Layout | None:
+        """The flat numeric layout of a struct, or None when it holds strings or several variable arrays."""
+        key = id(template)
+        if key not in self._layouts:
+            self._layouts[key] = _layout_of(template)
+        return self._layouts[key]
+
+    # -- objects ---------------------------------------------------------------------------
+    def parse_document(self) -> None:
+        doc = self.doc
+        stack: list[tuple[DataObject, Template]] = []
+        while True:
+            kind = self.tok[0]
+            if not stack:
+                if kind == T.EOF_:
+                    return
+                if kind == T.TEMPLATE:
+                    template = self.parse_template()
+                    self.registry.add(template)
+                    doc.templates.append(template)
+                elif kind == T.NAME:
+                    self._start_object(stack, doc.objects)
+                elif kind == T.CBRACE:
+                    doc.warnings.append(self._where(self.tok[2]) + "stray '}' at top level ignored")
+                    self.advance()
+                elif kind in T.SEPARATORS:
+                    self.advance()
+                else:
+                    raise self.error(f"expected a template or a data object, found {T.describe(self.tok)}")
+                continue
+            obj, template = stack[-1]
+            if kind == T.CBRACE:
+                self.advance()
+                stack.pop()
+            elif kind == T.NAME:
+                self._start_object(stack, obj.children)
+            elif kind == T.OBRACE:
+                obj.children.append(self._reference())
+            elif kind in T.SEPARATORS:
+                self.advance()
+            elif kind == T.EOF_:
+                label = f"{obj.template} {obj.name}" if obj.name else obj.template
+                raise self.error(f"expected '}}' to close {label} opened at {self._where(obj.offset).rstrip(': ')}")
+            else:
+                label = f"{obj.template} {obj.name or ''}".strip()
+                raise self.error(f"expected '}}', a child object or a reference in {label}, "
+                                 f"found {T.describe(self.tok)}")
+
+    def _where(self, offset: int) -> str:
+        return self.lex.error("", offset).args[0]
+
+    def _start_object(self, stack: list, siblings: list) -> None:
+        start = self.tok[2]
+        template_name = self.advance()[1]
+        name = None
+        if self.tok[0] in (T.NAME, T.STRING, T.TYPE):
+            name = self.advance()[1]
+        elif self.tok[0] == T.NUMBERS and len(self.tok[1]) == 1 and self.lex.__class__ is TextLexer:
+            raw = self.lex.data[self.tok[2]:self.lex.pos].decode("latin-1").strip(" \t\r\n;,")
+            self.advance()
+            name = raw
+        self.expect(T.OBRACE, f"after {template_name}{' ' + name if name else ''}")
+        guid = self.advance()[1] if self.tok[0] == T.GUID else None
+        template = self.registry.get(template_name)
+        if template is None:
+            self.doc.warnings.append(self._where(start) + f"undeclared template {template_name!r}: object skipped")
+            self._skip_object()
+            return
+        obj = DataObject(template=template_name, name=name, guid=guid, offset=start)
+        obj.members = self.parse_members(template, f"{template_name} {name}" if name else template_name)
+        if self.numbers_left():
+            raise self.error(f"{self.numbers_left()} numbers left over after the members of {template_name}"
+                             f"{' ' + name if name else ''}", self.buf_offset)
+        siblings.append(obj)
+        stack.append((obj, template))
+
+    def _skip_object(self) -> None:
+        depth = 1
+        while depth:
+            kind = self.tok[0]
+            if kind == T.EOF_:
+                raise self.error("expected '}' to close a skipped object before the end of the data")
+            if kind == T.OBRACE:
+                depth += 1
+            elif kind == T.CBRACE:
+                depth -= 1
+            self.advance()
+
+    def _reference(self) -> Reference:
+        start = self.advance()[2]  # '{'
+        name = guid = None
+        if self.tok[0] in (T.NAME, T.TYPE):
+            name = self.advance()[1]
+        if self.tok[0] == T.GUID:
+            guid = self.advance()[1]
+        if name is None and guid is None:
+            raise self.error(f"expected a name or a GUID in a reference, found {T.describe(self.tok)}")
+        self.skip_separators()
+        self.expect(T.CBRACE, "to close a reference")
+        return Reference(name=name, guid=guid, offset=start)
+
+
+def _scan_ragged(values: list, n: int, layout: _Layout) -> list[int] | None:
+    """Element starts of ``n`` count-prefixed structs in ``values``; None when they do not fit."""
+    starts = [0] * (n + 1)
+    pos, end = 0, len(values)
+    prefix, count_at, suffix = layout.prefix, layout.count_at, layout.suffix
+    for i in range(n):
+        if pos + prefix > end:
+            return None
+        count = values[pos + count_at]
+        if count < 0 or count != int(count):
+            return None
+        pos += prefix + int(count) + suffix
+        starts[i + 1] = pos
+    return starts if pos <= end else None
+
+
+def _layout_of(template: Template) -> _Layout | None:
+    prefix = suffix = 0
+    count_at: int | None = None
+    names: dict[str, int] = {}  # scalar member name -> flat position (only before the variable part)
+    for member in template.members:
+        if member.type in STRING_TYPES or member.type == "VOID":
+            return None
+        if member.ref is not None:
+            sub = _layout_of(member.ref)
+            if sub is None or member.dims and (sub.count_at is not None or any(isinstance(d, str)
+                                                                              for d in member.dims)):
+                return None
+            if sub.count_at is not None:
+                if count_at is not None:
+                    return None
+                count_at = prefix + sub.count_at
+                prefix += sub.prefix
+                suffix = sub.suffix
+                continue
+            width = (sub.prefix + sub.suffix) * int(np.prod(member.dims or (1,)))
+        elif member.dims:
+            variable = [d for d in member.dims if isinstance(d, str)]
+            if variable:
+                if count_at is not None or len(member.dims) != 1 or variable[0] not in names:
+                    return None
+                count_at = names[variable[0]]
+                continue
+            width = int(np.prod(member.dims))
+        else:
+            width = 1
+            if count_at is None:
+                names[member.name] = prefix
+        if count_at is None:
+            prefix += width
+        else:
+            suffix += width
+    return _Layout(prefix, count_at, suffix)
+
+
+def parse_template_text(text: str) -> list[Template]:
+    """Parse template declarations only (the standard set)."""
+    registry = TemplateRegistry()
+    doc = Document()
+    parser = Parser(TextLexer(text.encode(), "<standard templates>"), registry, doc)
+    out = []
+    while parser.tok[0] == T.TEMPLATE:
+        template = parser.parse_template()
+        registry.add(template)
+        out.append(template)
+    return out

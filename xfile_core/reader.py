@@ -1,0 +1,64 @@
+"""Entry points for reading: bytes or a path to a Document (tree) or a Scene (model)."""
+
+from __future__ import annotations
+
+import os
+
+from .binary_lexer import BinaryLexer
+from .errors import XFileError
+from .header import HEADER_SIZE, parse_header
+from .mszip import decompress
+from .model import Scene
+from .parser import Parser
+from .templates import standard_registry
+from .text_lexer import TextLexer
+from .tree import Document
+
+
+def read_tree_bytes(data: bytes, source: str = "") -> Document:
+    """Parse a whole file's bytes into the lossless tree."""
+    header = parse_header(data, source)
+    payload, start, base = data, HEADER_SIZE, 0
+    if header.is_compressed:
+        payload, start, base = decompress(data, HEADER_SIZE, source), 0, HEADER_SIZE
+    if header.is_binary:
+        lexer = BinaryLexer(payload, source, header.float_size, start, base)
+    else:
+        lexer = TextLexer(payload, source, start, base)
+    registry = standard_registry()
+    doc = Document(header=header, registry=registry, source=source)
+    try:
+        Parser(lexer, registry, doc).parse_document()
+    except RecursionError:
+        raise XFileError("data nests too deeply to read", source=source) from None
+    except MemoryError:
+        raise XFileError("data needs more memory than is available", source=source) from None
+    special = getattr(lexer, "special_numbers", 0)
+    if special:
+        doc.warnings.append(f"{source or '<data>'}: {special} MSVC special values (1.#QNAN0, 1.#IND00) read as 0")
+    return doc
+
+
+def read_tree(path: str | os.PathLike) -> Document:
+    """Read a file into the lossless tree."""
+    return read_tree_bytes(_read(path), os.fspath(path))
+
+
+def read_bytes(data: bytes, source: str = "") -> Scene:
+    """Parse a whole file's bytes into the typed model."""
+    from .decode import decode_document
+
+    return decode_document(read_tree_bytes(data, source))
+
+
+def read_file(path: str | os.PathLike) -> Scene:
+    """Read a `.x` file into the typed model."""
+    return read_bytes(_read(path), os.fspath(path))
+
+
+def _read(path: str | os.PathLike) -> bytes:
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as exc:
+        raise XFileError(f"cannot read the file: {exc.strerror or exc}", source=os.fspath(path)) from None
