@@ -95,6 +95,8 @@ def disable(ext: DevExtension) -> None:
 def blender_ext_tool() -> str:
     """Path of Blender's own extension tool, ``bl_pkg/cli/blender_ext.py``."""
     import bpy  # noqa: F401  (puts addons_core, which holds bl_pkg, on sys.path)
+
+    # isort: split
     import bl_pkg
 
     return os.path.join(os.path.dirname(bl_pkg.__file__), "cli", "blender_ext.py")
