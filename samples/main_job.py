@@ -1,0 +1,178 @@
+"""The main job: read each .x file, convert it to binary, import it, save a .blend and render a preview.
+
+    python samples/main_job.py [--out DIR] [FILES...]                       (the PyPI bpy module)
+    blender -b --python samples/main_job.py -- [--out DIR] [FILES...]       (a Blender binary)
+
+Without FILES it runs on samples/sample.x. For each NAME.x it writes, beside the
+input or in --out DIR: NAME.bin.x (the same file in binary encoding, read back
+and compared), NAME.blend and NAME.png (a 256x256 Cycles CPU preview). The
+extension is loaded from this checkout as Blender loads an installed one.
+Exit status: 0 when every file went through, 1 when any failed, 2 when the
+importer is missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "scripts"))
+
+import dev_extension
+
+# Before the first `import bpy`: module-mode Blender must not touch the user's preferences.
+dev_extension.isolate_user_resources()
+
+import bpy
+from mathutils import Vector
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="main_job", description=__doc__.split("\n\n")[0])
+    p.add_argument("files", nargs="*", type=Path, default=[HERE / "sample.x"], metavar="FILES")
+    p.add_argument("--out", type=Path, help="directory for the outputs (default: beside each input)")
+    p.add_argument("--no-render", action="store_true", help="skip the preview render")
+    return p.parse_args(argv)
+
+
+def summary(scene) -> str:
+    """One line on a read model, like `python -m xfile_core info`."""
+    meshes = scene.all_meshes()
+    verts = sum(len(m.positions) for m in meshes)
+    faces = sum(len(m.faces) for m in meshes)
+    mats = {id(mat) for m in meshes if m.material_list for mat in m.material_list.materials}
+    frames = sum(1 for _ in scene.all_frames())
+    return (f"{frames} frames, {len(meshes)} meshes, {verts} vertices, {faces} faces, "
+            f"{len(mats)} materials, {len(scene.animation_sets)} animation sets")
+
+
+def codec_step(ext, src: Path, out_dir: Path) -> None:
+    """Read the file with the codec, convert it to binary with x_convert, read that back and compare."""
+    core = ext.module.xfile_core
+    scene = core.read_file(str(src))
+    print(f"  read     {src.name}: {summary(scene)}")
+    for w in scene.warnings:
+        print(f"  warning  {w}")
+    dst = out_dir / f"{src.stem}.bin.x"
+    if ext.module.cli.main([str(src), "--format", "bin", "-o", str(dst)]) != 0:
+        raise RuntimeError(f"x_convert could not convert {src} to binary")
+    back = summary(core.read_file(str(dst)))
+    if back != summary(scene):
+        raise RuntimeError(f"the binary copy reads differently: {back}")
+    print(f"  binary   {dst.name}: {dst.stat().st_size} bytes, reads back the same")
+
+
+def importer_available(ext) -> str | None:
+    """None when importer.import_file exists, else why not."""
+    try:
+        mod = importlib.import_module(ext.package + ".importer")
+    except ImportError as e:
+        return f"the importer package cannot be imported ({e})"
+    if not hasattr(mod, "import_file"):
+        return "importer.import_file does not exist yet"
+    return None
+
+
+def blender_step(src: Path, out_dir: Path, render: bool) -> None:
+    """Import with the operator, save a .blend and render a preview."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    t = time.perf_counter()
+    result = bpy.ops.import_scene.directx_x(filepath=str(src))
+    if result != {'FINISHED'}:
+        raise RuntimeError(f"import_scene.directx_x returned {result}")
+    objs = bpy.context.scene.objects
+    print(f"  import   {len(objs)} objects ({', '.join(sorted(o.type for o in objs))})"
+          f" in {time.perf_counter() - t:.2f} s")
+    blend = out_dir / f"{src.stem}.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    print(f"  saved    {blend}")
+    if render:
+        png = out_dir / f"{src.stem}.png"
+        t = time.perf_counter()
+        render_preview(png)
+        print(f"  rendered {png} in {time.perf_counter() - t:.2f} s")
+
+
+def render_preview(png: Path, size: int = 256) -> None:
+    """A small Cycles CPU render framing every mesh (blender-notes §8)."""
+    sc = bpy.context.scene
+    points = [c for o in sc.objects if o.type == 'MESH'
+              for v in o.bound_box for c in o.matrix_world @ Vector(v)]
+    if not points:
+        raise RuntimeError("nothing to render: the import made no mesh objects")
+    cam = bpy.data.objects.new("PreviewCamera", bpy.data.cameras.new("PreviewCamera"))
+    sc.collection.objects.link(cam)
+    sc.camera = cam
+    cam.rotation_euler = (1.1, 0.0, 0.8)
+    bpy.context.view_layer.update()
+    cam.location, _ = cam.camera_fit_coords(bpy.context.evaluated_depsgraph_get(), points)
+    cam.location += (cam.location - Vector(_center(points))) * 0.15  # a margin around the model
+    sun = bpy.data.objects.new("PreviewSun", bpy.data.lights.new("PreviewSun", 'SUN'))
+    sun.data.energy = 3.0
+    sun.rotation_euler = (0.6, 0.2, 0.9)
+    sc.collection.objects.link(sun)
+    if sc.world is None:
+        sc.world = bpy.data.worlds.new("PreviewWorld")
+    sc.world.color = (0.25, 0.25, 0.28)
+    r = sc.render
+    r.engine = 'CYCLES'
+    sc.cycles.device = 'CPU'
+    sc.cycles.samples = 16
+    r.resolution_x = r.resolution_y = size
+    r.resolution_percentage = 100
+    r.image_settings.file_format = 'PNG'
+    r.filepath = str(png)
+    bpy.ops.render.render(write_still=True)
+
+
+def _center(flat: list[float]) -> tuple[float, float, float]:
+    xs, ys, zs = flat[0::3], flat[1::3], flat[2::3]
+    return ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, (min(zs) + max(zs)) / 2)
+
+
+def run_file(ext, src: Path, out_dir: Path, render: bool) -> list[str]:
+    """Both steps on one file; the Blender step runs even when the codec step failed. Returns errors."""
+    errors = []
+    steps = [("codec", lambda: codec_step(ext, src, out_dir)),
+             ("blender", lambda: blender_step(src, out_dir, render))]
+    for name, step in steps:
+        try:
+            step()
+        except (RuntimeError, OSError, ext.module.xfile_core.XFileError) as e:
+            errors.append(f"{name} step: {e}")
+            print(f"  error    {name} step: {e}")
+    return errors
+
+
+def main(argv: list[str]) -> int:
+    args = parse_args(argv)
+    ext = dev_extension.enable()
+    try:
+        missing = importer_available(ext)
+        if missing:
+            print(f"main_job: cannot import into Blender: {missing}", file=sys.stderr)
+            for src in args.files:
+                codec_step(ext, src, args.out or src.resolve().parent)
+            return 2
+        failed = []
+        for src in args.files:
+            out_dir = args.out or src.resolve().parent
+            out_dir.mkdir(parents=True, exist_ok=True)
+            print(f"{src}:")
+            if run_file(ext, src, out_dir, render=not args.no_render):
+                failed.append(src)
+        for src in failed:
+            print(f"FAILED {src}")
+        print(f"main_job: {len(args.files) - len(failed)} of {len(args.files)} files went through")
+        return 1 if failed else 0
+    finally:
+        # bpy 4.2 segfaults at exit while the extension's operators are registered.
+        dev_extension.disable(ext)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]))
