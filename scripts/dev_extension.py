@@ -61,8 +61,10 @@ def raise_error(ex: Exception) -> None:
 
 def enable(repo_root: Path = REPO_ROOT) -> DevExtension:
     """Register a temp extensions repo holding ``io_scene_x`` -> repo_root and enable the add-on."""
-    import addon_utils
     import bpy
+
+    # isort: split
+    import addon_utils  # on sys.path only once bpy is imported
 
     repo_dir = tempfile.mkdtemp(prefix="io_scene_x-repo-")
     os.symlink(Path(repo_root).resolve(), os.path.join(repo_dir, EXTENSION_ID), target_is_directory=True)
@@ -79,8 +81,10 @@ def enable(repo_root: Path = REPO_ROOT) -> DevExtension:
 
 def disable(ext: DevExtension) -> None:
     """Disable the add-on and drop its repo; 4.2 segfaults at exit if its operators stay registered."""
-    import addon_utils
     import bpy
+
+    # isort: split
+    import addon_utils  # on sys.path only once bpy is imported
 
     # Removing the repository disables its extensions (and disabling first would make it print
     # "not enabled"); the explicit disable covers a repo that is already gone.
