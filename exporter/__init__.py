@@ -1,0 +1,101 @@
+"""The exporter: what the user sees in Blender -> a `.x` file, through the model and the codec.
+
+``export_file(context, filepath, options)`` walks the evaluated depsgraph
+(:mod:`.scene`), converts meshes (:mod:`.mesh`) and materials (:mod:`.materials`) into a
+:class:`~xfile_core.model.Scene`, then lets ``xfile_core.write_file`` write it atomically
+(a temporary file in the same folder, then a rename): a failed export leaves any existing
+file untouched. Nothing in the user's scene is changed.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+from ..xfile_core.errors import XFileError
+from .options import ExportOptions
+
+FORMATS = ("txt", "bin", "tzip", "bzip")
+
+
+@dataclass
+class ExportResult:
+    """What one export wrote, and the warnings to report (each distinct one once)."""
+
+    filepath: str
+    warnings: list[str] = field(default_factory=list)
+    frames: int = 0
+    meshes: int = 0
+    vertices: int = 0
+    faces: int = 0
+    materials: int = 0
+
+
+class _Warnings(list):
+    """A list that keeps each distinct message once, in first-seen order."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._seen: set[str] = set()
+
+    def __call__(self, msg: str) -> None:
+        if msg not in self._seen:
+            self._seen.add(msg)
+            self.append(msg)
+
+
+def check_target(filepath: str, options: ExportOptions) -> str:
+    """The absolute target path; XFileError for a bad encoding, float size or missing folder."""
+    if options.format not in FORMATS:
+        raise XFileError(f"unknown encoding '{options.format}' (expected one of {', '.join(FORMATS)})",
+                         source=filepath)
+    if options.float_size not in (32, 64):
+        raise XFileError(f"float size must be 32 or 64, not {options.float_size}", source=filepath)
+    path = os.path.abspath(filepath)
+    folder = os.path.dirname(path)
+    if not os.path.isdir(folder):
+        raise XFileError(f"the folder '{folder}' does not exist", source=filepath)
+    if os.path.isdir(path):
+        raise XFileError("the path is a folder, not a file", source=filepath)
+    return path
+
+
+def build_scene(context, filepath: str, options: ExportOptions, warn=None):
+    """The model Scene of what ``options`` pick in ``context``, and the SceneBuild that made it."""
+    from . import scene as scene_mod
+
+    warn = warn or _Warnings()
+    path = os.path.abspath(filepath)
+    objects = scene_mod.chosen_objects(context, options)
+    wm = getattr(context, "window_manager", None)
+    build = scene_mod.SceneBuild(context, options, os.path.dirname(path), warn)
+    if wm is not None:
+        wm.progress_begin(0, max(len(objects), 1))
+        build.progress = wm.progress_update
+    try:
+        model = scene_mod.build_frames(build, objects)
+    finally:
+        if wm is not None:
+            wm.progress_end()
+    build.stats.materials = len(build.materials.all())
+    return model, build
+
+
+def export_file(context, filepath: str, options: ExportOptions) -> ExportResult:
+    """Write what ``options`` pick in ``context`` to ``filepath``; raises XFileError on failure."""
+    from ..xfile_core import write_file
+    from .materials import copy_images
+
+    path = check_target(filepath, options)
+    warn = _Warnings()
+    model, build = build_scene(context, path, options, warn)
+    if not model.frames:
+        warn("nothing to export: no objects match the options; the file holds no frames")
+    try:
+        write_file(path, model, format=options.format, float_size=options.float_size)
+    except OSError as exc:
+        raise XFileError(f"cannot write the file: {exc.strerror or exc}", source=path) from exc
+    if options.copy_images:
+        copy_images(build.materials.copies, warn)
+    s = build.stats
+    return ExportResult(path, list(warn), s.frames, s.meshes, s.vertices, s.faces, s.materials)

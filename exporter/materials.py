@@ -1,0 +1,139 @@
+"""Blender materials -> model Materials, the inverse of the importer's mapping.
+
+- Base Color + Alpha -> faceColor; Roughness -> power (``materials_math.roughness_to_power``);
+  Specular IOR Level + Specular Tint -> specularColor; Emission Color x Strength -> emissiveColor.
+  Materials without a node tree use the viewport values (``diffuse_color``, ``roughness``,
+  ``specular_intensity`` x ``specular_color``).
+- TextureFilename: the image of the Image Texture node feeding Base Color, written relative
+  to the `.x` file's folder with FORWARD slashes. Windows' file APIs (and so D3DX) accept
+  them, and Assimp and engines on other systems do not take ``\\`` as a separator; a path on
+  another drive stays absolute. With ``copy_images`` the image is copied beside the `.x` file
+  and the bare file name is written.
+- An image whose file is missing keeps the importer's original TextureFilename string
+  (custom property ``x_texture_filename``) when there is one, else its expected path; a
+  warning names it either way.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
+
+from .. import materials_math
+from ..xfile_core.model import Material
+from .names import NameTable
+
+
+@dataclass
+class ImageCopy:
+    """An image file to copy beside the `.x` file once it is written."""
+
+    source: str
+    target: str
+    packed: bytes | None = None  # the image's packed data when it is packed into the .blend
+
+
+@dataclass
+class MaterialTable:
+    """One model Material per Blender material (and one default for empty slots)."""
+
+    x_dir: str
+    copy_images: bool
+    warn: Callable[[str], None]
+    names: NameTable = field(init=False)
+    materials: dict[int, Material] = field(default_factory=dict)
+    copies: dict[str, ImageCopy] = field(default_factory=dict)  # target name -> copy
+    _default: Material | None = None
+
+    def __post_init__(self) -> None:
+        self.names = NameTable("material", self.warn)
+
+    def get(self, mat: bpy.types.Material | None) -> Material:
+        """The model Material for ``mat`` (``None``: an empty slot, drawn white)."""
+        if mat is None:
+            if self._default is None:
+                self._default = Material(name=self.names.name_for(None, "DefaultMaterial"),
+                                         face_color=np.array([1.0, 1.0, 1.0, 1.0]))
+            return self._default
+        key = mat.as_pointer()
+        found = self.materials.get(key)
+        if found is None:
+            found = self._convert(mat)
+            self.materials[key] = found
+        return found
+
+    def all(self) -> list[Material]:
+        """Every material made so far, in first-use order."""
+        out = list(self.materials.values())
+        if self._default is not None:
+            out.append(self._default)
+        return out
+
+    def _convert(self, mat: bpy.types.Material) -> Material:
+        out = Material(name=self.names.name_for(mat.as_pointer(), mat.get("x_name", mat.name)))
+        w = PrincipledBSDFWrapper(mat, is_readonly=True) if mat.node_tree else None
+        if w is None or w.node_principled_bsdf is None:
+            rgba = list(mat.diffuse_color)
+            out.face_color = np.array(rgba[:4], dtype=np.float64)
+            out.power = materials_math.roughness_to_power(mat.roughness)
+            out.specular_color = np.array(mat.specular_color[:3], dtype=np.float64) * mat.specular_intensity
+            return out
+        out.face_color = np.array([*list(w.base_color)[:3], w.alpha], dtype=np.float64)
+        out.power = materials_math.roughness_to_power(w.roughness)
+        out.specular_color = np.array(materials_math.principled_to_specular(w.specular, w.specular_tint))
+        out.emissive_color = np.array(list(w.emission_color)[:3], dtype=np.float64) * w.emission_strength
+        tex = w.base_color_texture
+        image = tex.image if tex is not None and tex.node_image is not None else None
+        if image is not None:
+            out.texture_filename = self._texture_name(mat, image)
+        return out
+
+    def _texture_name(self, mat: bpy.types.Material, image: bpy.types.Image) -> str | None:
+        raw = image.filepath_raw or image.filepath
+        if not raw:
+            self.warn(f"material '{mat.name}': image '{image.name}' has no file; no texture written")
+            return None
+        path = os.path.normpath(bpy.path.abspath(raw, library=image.library))
+        exists = os.path.isfile(path)
+        if not exists and not image.packed_file:
+            original = mat.get("x_texture_filename")
+            self.warn(f"material '{mat.name}': image file '{path}' is missing; its name is written anyway")
+            if isinstance(original, str) and original:
+                return original
+            return self._relative(path)
+        if self.copy_images:
+            name = os.path.basename(path)
+            if name not in self.copies:
+                packed = None if exists else bytes(image.packed_file.data)
+                self.copies[name] = ImageCopy(path, os.path.join(self.x_dir, name), packed)
+            return name
+        return self._relative(path)
+
+    def _relative(self, path: str) -> str:
+        try:
+            rel = os.path.relpath(path, self.x_dir)
+        except ValueError:  # another drive on Windows
+            rel = path
+        return rel.replace("\\", "/")
+
+
+def copy_images(copies: dict[str, ImageCopy], warn: Callable[[str], None]) -> None:
+    """Copy (or unpack) every image beside the `.x` file; failures are warnings, not errors."""
+    import shutil
+
+    for copy in copies.values():
+        if os.path.normcase(os.path.abspath(copy.source)) == os.path.normcase(os.path.abspath(copy.target)):
+            continue
+        try:
+            if copy.packed is not None:
+                with open(copy.target, "wb") as fh:
+                    fh.write(copy.packed)
+            else:
+                shutil.copyfile(copy.source, copy.target)
+        except OSError as exc:
+            warn(f"could not copy image '{copy.source}' to '{copy.target}': {exc}")

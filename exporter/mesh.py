@@ -1,0 +1,238 @@
+"""Blender mesh -> model Mesh, with numpy only on the bulk data.
+
+Two steps, so the splitting can be reasoned about without bpy:
+
+1. :func:`read_arrays` pulls flat arrays out of a ``bpy.types.Mesh`` with
+   ``foreach_get`` (generic attributes where they exist: they are 10-30x faster than
+   ``uv_layers[i].data`` or ``loops``).
+2. :func:`build_mesh` turns them into a file mesh. `.x` keeps one normal, UV and colour
+   per vertex, so a vertex is split only where its corners disagree. Every corner's
+   key (vertex, quantized normal, UV bits, corner-colour bits) is compared with the key
+   of its vertex's first corner; only the corners that differ go through ``np.unique``,
+   which keeps the usual smooth, seam-light mesh at a few array passes. The original
+   vertices keep their indices 0..V-1 and split copies are appended, so
+   VertexDuplicationIndices is ``[0..V-1, original of each copy]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..xfile_core.model import (
+    DeclData,
+    FaceList,
+    Mesh,
+    MeshNormals,
+    VertexColors,
+    VertexDuplicationIndices,
+    VertexElement,
+)
+
+# D3DDECLTYPE_FLOAT2, D3DDECLUSAGE_TEXCOORD (FORMAT.md §6).
+_DECL_FLOAT2 = 1
+_USAGE_TEXCOORD = 5
+# Corner normals closer than this per component are one normal: custom normals carry float noise.
+_NORMAL_STEP = 1e-5
+
+
+@dataclass
+class CornerArrays:
+    """What one Blender mesh holds, as flat numpy arrays in Blender space."""
+
+    positions: np.ndarray  # (V, 3) float32
+    corner_vert: np.ndarray  # (C,) int32: vertex of every Blender corner
+    face_sizes: np.ndarray  # (F,) int64: corners of every output face
+    face_corners: np.ndarray  # (sum sizes,) int64: Blender corner of every output face corner
+    face_source: np.ndarray  # (F,) int64: Blender polygon of every output face
+    normals: np.ndarray | None = None  # (C, 3) float32 corner normals
+    vertex_normals: np.ndarray | None = None  # (V, 3) float32, for vertices no face uses
+    uv_layers: list[tuple[str, np.ndarray]] = field(default_factory=list)  # (C, 2) float32, v up
+    colors: np.ndarray | None = None  # (V or C, 4) float32 linear
+    colors_per_corner: bool = False
+    material_index: np.ndarray | None = None  # (P,) int32 per Blender polygon
+
+
+def _get(collection, attr: str, n: int, dtype, width: int = 1) -> np.ndarray:
+    out = np.empty(n * width, dtype=dtype)
+    if n:
+        collection.foreach_get(attr, out)
+    return out.reshape(-1, width) if width > 1 else out
+
+
+def _uv_layer_order(me) -> list:
+    layers = list(me.uv_layers)
+    active = next((uv for uv in layers if uv.active_render), None)
+    if active is not None:
+        layers.remove(active)
+        layers.insert(0, active)  # the render UV map becomes MeshTextureCoords, the one engines use
+    return layers
+
+
+def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -> CornerArrays:
+    """Flat arrays of ``me``; ``triangulate`` uses Blender's own loop triangles."""
+    n_verts, n_corners, n_polys = len(me.vertices), len(me.loops), len(me.polygons)
+    attrs = me.attributes
+    positions = _get(attrs["position"].data, "vector", n_verts, np.float32, 3)
+    corner_vert = _get(attrs[".corner_vert"].data, "value", n_corners, np.int32)
+    if triangulate:
+        me.calc_loop_triangles()
+        n_tris = len(me.loop_triangles)
+        face_corners = _get(me.loop_triangles, "loops", n_tris, np.int32).astype(np.int64)
+        face_source = _get(me.loop_triangles, "polygon_index", n_tris, np.int32).astype(np.int64)
+        face_sizes = np.full(n_tris, 3, dtype=np.int64)
+    else:
+        # Blender stores a polygon's corners contiguously, in order (face offsets), so the
+        # corners of the output faces are simply 0..C-1.
+        face_sizes = _get(me.polygons, "loop_total", n_polys, np.int32).astype(np.int64)
+        face_corners = np.arange(n_corners, dtype=np.int64)
+        face_source = np.arange(n_polys, dtype=np.int64)
+    arrays = CornerArrays(positions, corner_vert, face_sizes, face_corners, face_source)
+    if normals and n_corners:
+        arrays.normals = _get(me.corner_normals, "vector", n_corners, np.float32, 3)
+        arrays.vertex_normals = _get(me.vertex_normals, "vector", n_verts, np.float32, 3)
+    if uvs:
+        for layer in _uv_layer_order(me):
+            attr = attrs.get(layer.name)
+            if attr is not None and attr.data_type == "FLOAT2" and attr.domain == "CORNER":
+                uv = _get(attr.data, "vector", n_corners, np.float32, 2)
+            else:
+                uv = _get(layer.data, "uv", n_corners, np.float32, 2)
+            arrays.uv_layers.append((layer.name, uv))
+    if colors and len(me.color_attributes):
+        ca = me.color_attributes
+        idx = ca.render_color_index if 0 <= ca.render_color_index < len(ca) else 0
+        col = ca[idx]
+        n = n_corners if col.domain == "CORNER" else n_verts
+        # "color" is linear, as the importer stores the file's values.
+        arrays.colors = _get(col.data, "color", n, np.float32, 4)
+        arrays.colors_per_corner = col.domain == "CORNER"
+    mat = attrs.get("material_index")
+    if mat is not None and mat.domain == "FACE" and n_polys:
+        arrays.material_index = _get(mat.data, "value", n_polys, np.int32)
+    return arrays
+
+
+def reversed_corner_order(sizes: np.ndarray) -> np.ndarray:
+    """Permutation that reverses the corners of every polygon in a flat corner array."""
+    sizes = np.asarray(sizes, dtype=np.int64)
+    starts = np.zeros(len(sizes), dtype=np.int64)
+    if len(sizes) > 1:
+        np.cumsum(sizes[:-1], out=starts[1:])
+    fid = np.repeat(np.arange(len(sizes), dtype=np.int64), sizes)
+    pos = np.arange(int(sizes.sum()), dtype=np.int64) - starts[fid]
+    return starts[fid] + (sizes[fid] - 1 - pos)
+
+
+def _corner_keys(a: CornerArrays) -> np.ndarray:
+    """(C, k) int32 key of every Blender corner: equal rows may share one file vertex."""
+    cols = [a.corner_vert.reshape(-1, 1)]
+    if a.normals is not None:
+        cols.append(np.round(a.normals / _NORMAL_STEP).astype(np.int32))
+    for _, uv in a.uv_layers:
+        cols.append(np.ascontiguousarray(uv, dtype=np.float32).view(np.int32))
+    if a.colors is not None and a.colors_per_corner:
+        cols.append(np.ascontiguousarray(a.colors, dtype=np.float32).view(np.int32))
+    return np.ascontiguousarray(np.hstack(cols)) if len(cols) > 1 else cols[0]
+
+
+def split_vertices(a: CornerArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(file vertex of every Blender corner, original vertex of every file vertex,
+    source corner of every file vertex or -1 for a vertex no face uses)."""
+    n_verts = len(a.positions)
+    n_corners = len(a.corner_vert)
+    cv = a.corner_vert.astype(np.int64)
+    # Only corners that output faces use count: loose corners never happen in Blender, but
+    # triangulated faces reuse corners, which is fine.
+    rep = np.full(n_verts, -1, dtype=np.int64)
+    # Reversed assignment: with repeated indices the last write wins, i.e. the first corner.
+    rep[cv[::-1]] = np.arange(n_corners - 1, -1, -1, dtype=np.int64)
+    if n_corners == 0:
+        return cv, np.arange(n_verts, dtype=np.int64), rep
+    keys = _corner_keys(a)
+    if keys.ndim == 1:
+        return cv, np.arange(n_verts, dtype=np.int64), rep
+    differs = np.any(keys != keys[rep[cv]], axis=1)
+    corner_file_vertex = cv.copy()
+    origin = np.arange(n_verts, dtype=np.int64)
+    source = rep
+    if differs.any():
+        diff_idx = np.flatnonzero(differs)
+        sub = np.ascontiguousarray(keys[diff_idx])
+        rows = sub.view(np.dtype((np.void, sub.dtype.itemsize * sub.shape[1]))).ravel()
+        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        # np.unique orders by bytes; renumber the copies by first use so the file reads in order.
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        corner_file_vertex[diff_idx] = n_verts + rank[inverse.reshape(-1)]
+        extra_src = diff_idx[first[order]]
+        origin = np.concatenate([origin, cv[extra_src]])
+        source = np.concatenate([rep, extra_src])
+    return corner_file_vertex, origin, source
+
+
+def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Mesh:
+    """The file mesh of ``a``: ``points`` is the 3x3 Blender->file matrix for positions
+    (scale included); normals use its normalized rows; ``flip`` reverses the winding."""
+    corner_fv, origin, source = split_vertices(a)
+    used = source >= 0
+    src = np.where(used, source, 0)
+
+    positions = a.positions.astype(np.float64)[origin] @ np.asarray(points, dtype=np.float64).T
+    face_corners = a.face_corners
+    if flip and len(a.face_sizes):
+        face_corners = face_corners[reversed_corner_order(a.face_sizes)]
+    faces = FaceList(a.face_sizes.astype(np.int64), corner_fv[face_corners])
+    mesh = Mesh(name=name, positions=positions, faces=faces)
+
+    if a.normals is not None:
+        n = a.normals.astype(np.float64)[src] if len(a.normals) else np.zeros((len(origin), 3))
+        if a.vertex_normals is not None and not used.all():
+            n[~used] = a.vertex_normals[origin[~used]]
+        # Directions: the inverse transpose of `points`, then unit length again.
+        dirs = np.linalg.inv(np.asarray(points, dtype=np.float64)).T
+        n = n @ dirs.T
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+        mesh.normals = MeshNormals(n, FaceList(faces.sizes.copy(), faces.indices.copy()))
+
+    uv_sets = []
+    for _, uv in a.uv_layers:
+        u = uv.astype(np.float64)[src] if len(uv) else np.zeros((len(origin), 2))
+        u[~used] = 0.0
+        u[:, 1] = 1.0 - u[:, 1]  # Blender's v grows upwards, the file's downwards
+        uv_sets.append(u)
+    if uv_sets:
+        mesh.uvs = uv_sets[0]
+    if len(uv_sets) > 1:
+        mesh.decl_data = _decl_texcoords(uv_sets[1:])
+
+    if a.colors is not None:
+        if a.colors_per_corner:
+            col = a.colors.astype(np.float64)[src]
+            col[~used] = 1.0
+        else:
+            col = a.colors.astype(np.float64)[origin]
+        mesh.vertex_colors = VertexColors(np.arange(len(col), dtype=np.int64), np.clip(col, 0.0, 1.0))
+
+    if len(origin) > len(a.positions):
+        mesh.duplication_indices = VertexDuplicationIndices(len(a.positions), origin.copy())
+    return mesh
+
+
+def face_materials(a: CornerArrays, n_materials: int) -> np.ndarray:
+    """Material slot of every output face, clamped into the mesh's slots as Blender draws them."""
+    n_faces = len(a.face_sizes)
+    if a.material_index is None or n_faces == 0:
+        return np.zeros(n_faces, dtype=np.int64)
+    idx = a.material_index.astype(np.int64)[a.face_source]
+    return np.clip(idx, 0, max(n_materials - 1, 0))
+
+
+def _decl_texcoords(sets: list[np.ndarray]) -> DeclData:
+    """DeclData with one FLOAT2 TEXCOORD element per extra UV set (usage index 1, 2, ...)."""
+    elements = [VertexElement(_DECL_FLOAT2, 0, _USAGE_TEXCOORD, i + 1) for i in range(len(sets))]
+    inter = np.hstack([s.astype(np.float32) for s in sets])  # (V, 2k): element order per vertex
+    return DeclData(elements, np.ascontiguousarray(inter).view(np.uint32).ravel().copy())

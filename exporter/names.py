@@ -1,0 +1,46 @@
+"""`.x` identifiers: make Blender names safe and unique, warning once per changed name."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+
+# FORMAT.md §2.1: writers stick to [A-Za-z_][A-Za-z0-9_]* (Wine and Assimp accept more,
+# but D3DX-era loaders do not).
+_VALID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_BAD_CHAR = re.compile(r"[^A-Za-z0-9_]")
+
+
+def make_safe(name: str) -> str:
+    """``name`` with every character outside ``[A-Za-z0-9_]`` replaced by ``_`` and no leading digit."""
+    safe = _BAD_CHAR.sub("_", name)
+    if not safe or safe[0].isdigit():
+        safe = "_" + safe
+    return safe
+
+
+class NameTable:
+    """Gives each Blender name of one kind (frames, meshes, materials) a unique valid identifier."""
+
+    def __init__(self, kind: str, warn: Callable[[str], None]) -> None:
+        self.kind = kind
+        self.warn = warn
+        self._used: set[str] = set()
+        self._given: dict[object, str] = {}
+
+    def name_for(self, key: object, name: str) -> str:
+        """The identifier for ``key`` (first call decides; later calls return the same)."""
+        if key in self._given:
+            return self._given[key]
+        base = name if _VALID.match(name) else make_safe(name)
+        out = base
+        n = 1
+        while out in self._used:
+            out = f"{base}_{n}"
+            n += 1
+        self._used.add(out)
+        self._given[key] = out
+        if out != name:
+            why = "is not a valid .x identifier" if base != name else "is already used"
+            self.warn(f"{self.kind} name '{name}' {why}; written as '{out}'")
+        return out
