@@ -1,0 +1,99 @@
+"""The differences between Blender 4.2 LTS and 5.x, in one place.
+
+Several engineers add functions here; each function says which version does what.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+# --- custom normals (importer) ---------------------------------------------------------------
+
+# 5.0 stores custom normals as a generic "custom_normal" CORNER attribute that
+# foreach_set fills in milliseconds; 4.2 ignores such an attribute and needs
+# normals_split_custom_set (seconds for millions of corners). 4.3-4.5 are not verified,
+# so they take the slow path that works everywhere.
+HAS_CUSTOM_NORMAL_ATTRIBUTE = bpy.app.version >= (5, 0, 0)
+
+
+def set_custom_normals(me: bpy.types.Mesh, corner_normals: np.ndarray) -> None:
+    """Give every corner of ``me`` its custom normal; ``corner_normals`` is (corners, 3), unit length."""
+    normals = np.ascontiguousarray(corner_normals, dtype=np.float32).reshape(-1, 3)
+    if len(normals) != len(me.loops):
+        raise ValueError(f"{len(normals)} normals for {len(me.loops)} corners")
+    if HAS_CUSTOM_NORMAL_ATTRIBUTE:
+        attr = me.attributes.get("custom_normal")
+        if attr is not None:
+            me.attributes.remove(attr)
+        attr = me.attributes.new("custom_normal", "FLOAT_VECTOR", "CORNER")
+        attr.data.foreach_set("vector", normals.ravel())
+        return
+    # 4.2 wants a (corners, 3) sequence; a flat array raises TypeError.
+    me.normals_split_custom_set(normals)
+
+
+def has_custom_normals(me: bpy.types.Mesh) -> bool:
+    """True when ``me`` carries custom normals (both versions)."""
+    return bool(me.has_custom_normals)
+
+
+# --- material transparency (importer) -------------------------------------------------------
+
+
+def set_alpha_blend(mat: bpy.types.Material) -> None:
+    """Make EEVEE show the material's alpha as transparency (Cycles needs nothing)."""
+    # 4.2 (EEVEE Next) and 5.0 both read surface_render_method; blend_method is the legacy
+    # EEVEE property, kept in 4.2 and 5.0 but removed in later versions, so set it if present.
+    if hasattr(mat, "surface_render_method"):
+        mat.surface_render_method = "BLENDED"
+    if hasattr(mat, "blend_method"):
+        mat.blend_method = "BLEND"
+
+
+# --- actions and slots (importer animation, issue 4) ------------------------------------------
+
+# 4.4 introduced slotted actions and 5.0 removed Action.fcurves/groups/id_root: F-curves then
+# live in a channelbag per (layer strip, slot). 4.2 has one flat F-curve list per action and an
+# action animates one ID at a time. Verified on 4.2.23 and 5.0.1 (blender-notes §6).
+# (RNA properties are not attributes of the bpy.types class, so test the version.)
+HAS_SLOTTED_ACTIONS = bpy.app.version >= (4, 4, 0)
+
+
+def action_fcurves(action: bpy.types.Action, idb: bpy.types.ID):
+    """Assign ``action`` to ``idb`` (with its own slot where slots exist) and return
+    ``(fcurves, group_keyword, slot)``: ``fcurves.new(path, index=i, **{group_keyword: name})``."""
+    ad = idb.animation_data or idb.animation_data_create()
+    if HAS_SLOTTED_ACTIONS:
+        slot = next((s for s in action.slots if s.target_id_type == idb.id_type
+                     and s.name_display == idb.name), None)
+        if slot is None:
+            slot = action.slots.new(id_type=idb.id_type, name=idb.name)
+        layer = action.layers[0] if action.layers else action.layers.new("Layer")
+        strip = layer.strips[0] if layer.strips else layer.strips.new(type="KEYFRAME")
+        bag = strip.channelbag(slot, ensure=True)
+        ad.action = action
+        ad.action_slot = slot
+        return bag.fcurves, "group_name", slot
+    ad.action = action
+    return action.fcurves, "action_group", None
+
+
+def assign_action(idb: bpy.types.ID, action: bpy.types.Action | None, slot=None) -> None:
+    """Make ``action`` (and, in 4.4+, its ``slot``) the active animation of ``idb``."""
+    ad = idb.animation_data or idb.animation_data_create()
+    ad.action = action
+    if action is not None and slot is not None and HAS_SLOTTED_ACTIONS:
+        ad.action_slot = slot
+
+
+def stash_in_nla(idb: bpy.types.ID, action: bpy.types.Action, slot=None, mute: bool = True) -> None:
+    """Keep ``action`` in an NLA track of its own on ``idb`` (muted unless told otherwise)."""
+    ad = idb.animation_data or idb.animation_data_create()
+    track = ad.nla_tracks.new()
+    track.name = action.name
+    start = int(action.frame_range[0])
+    strip = track.strips.new(action.name, start, action)
+    if slot is not None and hasattr(strip, "action_slot"):
+        strip.action_slot = slot
+    track.mute = mute

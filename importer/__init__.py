@@ -1,0 +1,126 @@
+"""Import `.x` scenes into Blender: ``import_file(context, filepath, options) -> ImportResult``.
+
+The passes run in this order on one :class:`~.build.ImportBuild`:
+skeleton planning (issue 4), meshes, hierarchy, materials, armatures, animation.
+Any exception removes every datablock the import created, then propagates unchanged,
+so a failed import leaves ``bpy.data`` as it was.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from dataclasses import dataclass, field
+
+import bpy
+
+from ..xfile_core import read_file
+from ..xfile_core.model import Scene
+from . import hierarchy, materials, mesh
+from .build import ImportBuild
+from .options import ImportOptions
+
+__all__ = ["ImportOptions", "ImportResult", "import_file", "import_scene"]
+
+# Every kind of datablock an import (this one or the skeleton/animation passes) can create.
+_ID_COLLECTIONS = ("objects", "meshes", "materials", "images", "textures", "node_groups",
+                   "armatures", "actions", "cameras", "lights", "collections", "curves")
+
+
+@dataclass
+class ImportResult:
+    """What an import made: the new objects, and each distinct warning once."""
+
+    objects: list[bpy.types.Object] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def import_file(context, filepath: str, options: ImportOptions | None = None) -> ImportResult:
+    """Read ``filepath`` and build its scene in Blender; raises XFileError for a bad file."""
+    scene = read_file(filepath)
+    return import_scene(context, scene, options or ImportOptions(), filepath=os.fspath(filepath))
+
+
+def import_scene(context, scene: Scene, options: ImportOptions | None = None,
+                 filepath: str = "") -> ImportResult:
+    """Build an already read model in Blender (textures are looked up beside ``filepath``)."""
+    options = options or ImportOptions()
+    before = _snapshot()
+    build = ImportBuild(context=context, scene=scene, options=options, filepath=filepath)
+    for w in scene.warnings:
+        build.warn(w)
+    wm = getattr(context, "window_manager", None)
+    n_meshes = len(scene.all_meshes())
+    _progress(wm, "begin", 0, n_meshes + 3)
+    try:
+        plans: list = []
+        bone_ids: set[int] = set()
+        if options.import_skin:
+            from . import skeleton
+
+            plans = skeleton.plan_skeletons(scene)
+            bone_ids = skeleton.bone_frame_ids(plans)
+        mesh.build_meshes(build, progress=lambda i: _progress(wm, "update", i))
+        hierarchy.build_hierarchy(build, bone_ids)
+        _progress(wm, "update", n_meshes + 1)
+        materials.build_materials(build)
+        _progress(wm, "update", n_meshes + 2)
+        if plans:
+            from . import armature
+
+            armature.build_armatures(build, plans)
+        if options.import_animation and scene.animation_sets:
+            from . import animation
+
+            animation.build_actions(build)
+    except BaseException:
+        _remove_new(build, before)
+        raise
+    finally:
+        _progress(wm, "end")
+    _select(context, build.objects)
+    view_layer = getattr(context, "view_layer", None)
+    if view_layer is not None:
+        view_layer.update()  # world matrices are valid when the caller gets the result
+    return ImportResult(objects=list(build.objects), warnings=list(build.warnings))
+
+
+def _progress(wm, step: str, *args) -> None:
+    # No-ops in background mode; a missing window manager (odd contexts) must not fail an import.
+    fn = getattr(wm, "progress_" + step, None) if wm is not None else None
+    if fn is not None:
+        fn(*args)
+
+
+def _snapshot() -> dict[str, set[int]]:
+    return {name: {idb.as_pointer() for idb in getattr(bpy.data, name)} for name in _ID_COLLECTIONS}
+
+
+def _remove_new(build: ImportBuild, before: dict[str, set[int]]) -> None:
+    """Remove what this import created: what it tracked and anything else new since it began."""
+    doomed: dict[int, bpy.types.ID] = {}
+    for idb in build.created:
+        with contextlib.suppress(ReferenceError):  # already removed by the pass that made it
+            doomed[idb.as_pointer()] = idb
+    for name, old in before.items():
+        for idb in getattr(bpy.data, name):
+            if idb.as_pointer() not in old:
+                doomed[idb.as_pointer()] = idb
+    if doomed:
+        bpy.data.batch_remove(list(doomed.values()))
+
+
+def _select(context, objects: list[bpy.types.Object]) -> None:
+    """Select what was imported (as Blender's importers do) and make the first root active."""
+    view_layer = getattr(context, "view_layer", None)
+    if view_layer is None or not objects:
+        return
+    for ob in view_layer.objects:
+        if ob.select_get(view_layer=view_layer):
+            ob.select_set(False, view_layer=view_layer)
+    for ob in objects:
+        if ob.name in view_layer.objects:
+            ob.select_set(True, view_layer=view_layer)
+    roots = [ob for ob in objects if ob.parent is None and ob.name in view_layer.objects]
+    if roots:
+        view_layer.objects.active = roots[0]

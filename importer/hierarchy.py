@@ -1,0 +1,108 @@
+"""The hierarchy pass: frames become objects, parented as in the file.
+
+The rule (the exporter reads it back the same way):
+
+- A frame with exactly ONE mesh becomes ONE mesh object: the frame's object holds the
+  mesh data itself, so a Frame{Mesh} exported again is a Frame{Mesh}, and the object
+  list matches what modellers see in DirectX tools (one node per part).
+- A frame with no mesh becomes an empty (unless ``empties_for_frames`` is off: then it
+  is not created and its transform is folded into its children's).
+- A frame with several meshes becomes an empty with one child object per mesh, each
+  with an identity local transform and named after its mesh (or the frame).
+- A top-level mesh outside any frame becomes an object at the root with identity.
+- Frames the skeleton pass turns into bones get no object. Objects whose nearest parent
+  frame is a bone are listed in ``build.pending_bone_parents`` with their WORLD matrix in
+  ``matrix_basis`` and no parent; the armature pass parents them and keeps that world.
+- ``{Name}`` instancing: every object showing one model Mesh shares one mesh datablock.
+
+Object names are the frame names, exact up to Blender's 63 bytes (then cut with a
+warning and the full name kept in the custom property ``x_name``); unnamed frames are
+called "Frame", unnamed top-level meshes "Mesh" (Blender adds .001 to repeats).
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from ..xfile_core.model import Frame, Mesh
+from . import names
+from .build import ImportBuild
+
+
+def _new_object(build: ImportBuild, name: str, data) -> bpy.types.Object:
+    short = names.fit(name, build.warn)
+    ob = build.track(bpy.data.objects.new(short, data))
+    if short != name:
+        ob["x_name"] = name
+    build.collection.objects.link(ob)
+    build.objects.append(ob)
+    return ob
+
+
+def _set_local(ob: bpy.types.Object, blender_matrix: np.ndarray) -> None:
+    ob.matrix_basis = Matrix(blender_matrix.tolist())
+
+
+def build_hierarchy(build: ImportBuild, bone_ids: set[int]) -> None:
+    """Create the objects of every frame and top-level mesh (see the module docstring)."""
+    for top in build.scene.frames:
+        _visit(build, top, None, None, bone_ids)
+    for mesh in build.scene.meshes:
+        ob = _mesh_object(build, mesh, mesh.name or "Mesh")
+        build.mesh_objects.append((mesh, ob, None))
+
+
+def _mesh_object(build: ImportBuild, mesh: Mesh, name: str) -> bpy.types.Object:
+    return _new_object(build, name, build.mesh_data[id(mesh)])
+
+
+def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bone: bool | None,
+           bone_ids: set[int]) -> None:
+    """Create ``frame``'s object(s); ``anchor`` is the nearest ancestor frame that has an
+    object (or is a bone, when ``anchor_is_bone``), None at the root."""
+    is_bone = id(frame) in bone_ids
+    world = build.file_world_matrix(frame)
+    name = frame.name or "Frame"
+
+    if is_bone:
+        # No object for the frame; its meshes hang on the bone.
+        for mesh in frame.meshes:
+            ob = _mesh_object(build, mesh, mesh.name or name)
+            _set_local(ob, build.blender_matrix(world))
+            build.mesh_objects.append((mesh, ob, frame))
+            build.pending_bone_parents.append((ob, frame))
+        for child in frame.children:
+            _visit(build, child, frame, True, bone_ids)
+        return
+
+    if not frame.meshes and not build.options.empties_for_frames:
+        for child in frame.children:
+            _visit(build, child, anchor, anchor_is_bone, bone_ids)
+        return
+
+    data = build.mesh_data[id(frame.meshes[0])] if len(frame.meshes) == 1 else None
+    ob = _new_object(build, name, data)
+    build.frame_objects[id(frame)] = ob
+    if anchor is None:
+        _set_local(ob, build.blender_matrix(world))
+    elif anchor_is_bone:
+        _set_local(ob, build.blender_matrix(world))
+        build.pending_bone_parents.append((ob, anchor))
+    else:
+        ob.parent = build.frame_objects[id(anchor)]
+        if build.frame_parent.get(id(frame)) is anchor:
+            relative = np.eye(4) if frame.matrix is None else np.asarray(frame.matrix, dtype=np.float64)
+        else:  # frames in between were folded away
+            relative = world @ np.linalg.inv(build.file_world_matrix(anchor))
+        _set_local(ob, build.blender_matrix(relative))
+    if len(frame.meshes) == 1:
+        build.mesh_objects.append((frame.meshes[0], ob, frame))
+    else:
+        for mesh in frame.meshes:
+            child = _mesh_object(build, mesh, mesh.name or name)
+            child.parent = ob
+            build.mesh_objects.append((mesh, child, frame))
+    for child in frame.children:
+        _visit(build, child, frame, False, bone_ids)

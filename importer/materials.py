@@ -1,0 +1,96 @@
+"""The materials pass: `.x` Materials become Principled BSDF materials.
+
+Mapping (inverse functions for the exporter in ``materials_math``):
+
+- faceColor RGB -> Base Color, faceColor alpha -> Alpha; alpha < 1 also switches the
+  material to blended transparency (``compat.set_alpha_blend``).
+- power -> Roughness = (2 / (power + 2)) ** 0.25 (Blinn-Phong exponent to GGX).
+- specularColor -> Specular IOR Level (brightness, 0.5 for white) and Specular Tint (hue).
+- emissiveColor -> Emission Color, Emission Strength 1 when it is not black, else 0.
+- TextureFilename -> an Image Texture node on Base Color (see ``textures``); an MMD sphere
+  map goes into a second, unconnected Image Texture node labelled "Sphere map". The raw
+  TextureFilename string is kept in the custom property ``x_texture_filename``.
+
+One model Material (a top-level Material referenced by ``{Name}`` from several lists, or
+the same list instanced) gives one Blender material, shared by every mesh slot using it.
+"""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
+
+from .. import compat, materials_math
+from ..xfile_core.model import Material
+from . import names, textures
+from .build import ImportBuild
+
+SPHERE_NODE = "x_sphere_map"
+
+
+def build_materials(build: ImportBuild) -> None:
+    """Give every mesh datablock its material slots, in MeshMaterialList order."""
+    finder = textures.TextureFinder(os.path.dirname(os.path.abspath(build.filepath)) if build.filepath
+                                    else os.getcwd())
+    cache: dict[str, bpy.types.Image] = {}
+    done: set[int] = set()
+    for mesh in build.scene.all_meshes():
+        ml = mesh.material_list
+        me = build.mesh_data.get(id(mesh))
+        if ml is None or me is None or id(me) in done:
+            continue
+        done.add(id(me))
+        for mat in ml.materials:
+            me.materials.append(material_for(build, mat, finder, cache))
+
+
+def material_for(build: ImportBuild, mat: Material, finder: textures.TextureFinder,
+                 cache: dict[str, bpy.types.Image]) -> bpy.types.Material:
+    """The Blender material of a model Material, created on first use."""
+    found = build.materials.get(id(mat))
+    if found is not None:
+        return found
+    bmat = build.track(bpy.data.materials.new(names.fit(mat.name or "Material", build.warn)))
+    build.materials[id(mat)] = bmat
+    fill_material(build, bmat, mat, finder, cache)
+    return bmat
+
+
+def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
+                  finder: textures.TextureFinder, cache: dict[str, bpy.types.Image]) -> None:
+    """Set the Principled BSDF inputs of ``bmat`` from ``mat`` (mapping in the module docstring)."""
+    if not bmat.node_tree:  # 4.2 starts without nodes; 5.0 already has them (use_nodes is deprecated)
+        bmat.use_nodes = True
+    w = PrincipledBSDFWrapper(bmat, is_readonly=False)
+    rgba = [float(c) for c in mat.face_color]
+    rgba += [1.0] * (4 - len(rgba))
+    w.base_color = rgba[:3]
+    w.alpha = min(max(rgba[3], 0.0), 1.0)
+    bmat.diffuse_color = (*rgba[:3], w.alpha)  # the viewport's solid-mode colour
+    if w.alpha < 1.0:
+        compat.set_alpha_blend(bmat)
+    w.roughness = materials_math.power_to_roughness(mat.power)
+    level, tint = materials_math.specular_to_principled(mat.specular_color)
+    w.specular = level
+    w.specular_tint = tint
+    emissive = [float(c) for c in mat.emissive_color][:3]
+    w.emission_color = emissive
+    w.emission_strength = 0.0 if materials_math.is_black(emissive) else 1.0
+
+    if mat.texture_filename:
+        bmat["x_texture_filename"] = mat.texture_filename
+        ref = textures.split_texture_filename(mat.texture_filename)
+        if ref.color:
+            w.base_color_texture.image = textures.load_image(build, finder, cache, ref.color)
+        if ref.sphere:
+            _sphere_node(bmat, textures.load_image(build, finder, cache, ref.sphere))
+
+
+def _sphere_node(bmat: bpy.types.Material, image: bpy.types.Image) -> None:
+    node = bmat.node_tree.nodes.new("ShaderNodeTexImage")
+    node.name = SPHERE_NODE
+    node.label = "Sphere map"
+    node.image = image
+    node.location = (-600.0, -400.0)

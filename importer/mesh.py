@@ -1,0 +1,100 @@
+"""The meshes pass: one Blender mesh datablock per distinct model Mesh.
+
+Bulk data goes straight into attribute arrays (blender-notes §4): ``position`` and
+``.corner_vert`` instead of ``vertices.co``/``loops.vertex_index``, the ``material_index``
+attribute instead of ``polygons.material_index``, custom normals through ``compat``.
+``validate()`` is not called: :func:`geometry.prepare` has already removed everything it
+would fix, and it costs as much as building the mesh.
+
+Vertex colours are stored as they are written (a FLOAT_COLOR point attribute filled
+through ``color``), so that an export writes back the same numbers.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+from .. import compat
+from . import geometry, names
+from .build import ImportBuild
+
+MAX_UV_LAYERS = 8  # Blender's limit
+
+
+def mesh_labels(build: ImportBuild) -> dict[int, str]:
+    """A readable name for every distinct mesh: its own, else its first frame's, else "Mesh"."""
+    labels: dict[int, str] = {}
+    for frame, _ in build.scene.all_frames():
+        for mesh in frame.meshes:
+            if id(mesh) not in labels and not mesh.name and frame.name:
+                labels[id(mesh)] = frame.name
+    for mesh in build.scene.all_meshes():
+        if mesh.name:
+            labels[id(mesh)] = mesh.name
+        labels.setdefault(id(mesh), "Mesh")
+    return labels
+
+
+def build_meshes(build: ImportBuild, progress=None) -> None:
+    """Create the datablock of every distinct mesh in the scene (shared by instancing frames)."""
+    labels = mesh_labels(build)
+    for i, mesh in enumerate(build.scene.all_meshes()):
+        label = labels[id(mesh)]
+        arrays = geometry.prepare(
+            mesh, label, build.conv_scaled, build.blender_directions, build.flips_winding,
+            build.options.use_file_normals, build.options.merge_duplicates, build.warn)
+        me = create_mesh(build, names.fit(label, build.warn), arrays)
+        build.mesh_data[id(mesh)] = me
+        build.vertex_maps[id(mesh)] = (arrays.vertex_map if arrays.vertex_map is not None
+                                       else np.arange(len(mesh.positions), dtype=np.int64))
+        if progress is not None:
+            progress(i + 1)
+
+
+def create_mesh(build: ImportBuild, name: str, a: geometry.MeshArrays) -> bpy.types.Mesh:
+    """A new mesh datablock holding the prepared arrays."""
+    me = build.track(bpy.data.meshes.new(name))
+    n_verts, n_corners, n_faces = len(a.positions), len(a.corner_vert), len(a.loop_start)
+    me.vertices.add(n_verts)
+    me.loops.add(n_corners)
+    me.polygons.add(n_faces)
+    if n_verts:
+        me.attributes["position"].data.foreach_set("vector", np.ascontiguousarray(a.positions).ravel())
+    if n_corners:
+        me.attributes[".corner_vert"].data.foreach_set("value", a.corner_vert)
+    if n_faces:
+        me.polygons.foreach_set("loop_start", a.loop_start)
+    me.update(calc_edges=True)
+
+    for k, (uv_name, uv) in enumerate(a.uv_layers):
+        if k >= MAX_UV_LAYERS:
+            build.warn(f"mesh {name}: more than {MAX_UV_LAYERS} UV sets; the others are not imported")
+            break
+        layer = me.uv_layers.new(name=uv_name, do_init=False)
+        layer.data.foreach_set("uv", np.ascontiguousarray(uv).ravel())
+    if a.colors is not None:
+        attr = me.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
+        attr.data.foreach_set("color", np.ascontiguousarray(a.colors, dtype=np.float32).ravel())
+    for attr_name, values in a.point_attributes:
+        _point_attribute(me, attr_name, values)
+    if a.material_index is not None and n_faces and a.material_index.any():
+        attr = me.attributes.get("material_index") or me.attributes.new("material_index", "INT", "FACE")
+        attr.data.foreach_set("value", a.material_index)
+    if a.normals is not None and n_corners:
+        compat.set_custom_normals(me, a.normals)
+    return me
+
+
+def _point_attribute(me: bpy.types.Mesh, name: str, values: np.ndarray) -> None:
+    k = values.shape[1]
+    if k == 1:
+        me.attributes.new(name, "FLOAT", "POINT").data.foreach_set("value", values[:, 0].copy())
+        return
+    padded = np.zeros((len(values), 3 if k <= 3 else 4), dtype=np.float32)
+    padded[:, :k] = values
+    if k <= 3:
+        me.attributes.new(name, "FLOAT_VECTOR", "POINT").data.foreach_set("vector", padded.ravel())
+    else:
+        me.attributes.new(name, "FLOAT_COLOR", "POINT").data.foreach_set("color", padded.ravel())
+

@@ -1,0 +1,318 @@
+"""Mesh data after import: positions, winding, normals, UVs, colours, n-gons, repairs."""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+import pytest
+from test_import_support import (
+    corner_normals,
+    corner_verts,
+    face_normals,
+    file_to_blender,
+    import_text,
+    material_indices,
+    polygon_sizes,
+    positions,
+    uvs,
+)
+
+# A triangle that faces the DirectX camera (towards -Z): D3D front faces wind clockwise
+# as the camera sees them, so the numeric cross product (v1-v0) x (v2-v0) is (0, 0, -1).
+TRIANGLE = """
+Mesh Tri {
+  3;
+  0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;;
+  1;
+  3;0,1,2;;
+  MeshNormals {
+    1;
+    0.0;0.0;-1.0;;
+    1;
+    3;0,0,0;;
+  }
+  MeshTextureCoords {
+    3;
+    0.0;0.0;, 0.0;1.0;, 1.0;0.25;;
+  }
+}
+"""
+
+
+def only_mesh() -> bpy.types.Mesh:
+    assert len(bpy.data.meshes) == 1
+    return bpy.data.meshes[0]
+
+
+def test_positions_follow_the_axis_mapping(addon, clean_scene, xdir):
+    body = """
+Mesh M {
+  3;
+  1.0;2.0;3.0;, 4.0;5.0;6.0;, 7.0;8.0;10.0;;
+  1;
+  3;0,1,2;;
+}
+"""
+    import_text(addon, xdir, body)
+    np.testing.assert_allclose(positions(only_mesh()), [[1, 3, 2], [4, 6, 5], [7, 10, 8]], atol=1e-6)
+
+
+def test_global_scale_scales_the_data_once(addon, clean_scene, xdir):
+    body = """
+Frame F {
+  FrameTransformMatrix { 1,0,0,0, 0,1,0,0, 0,0,1,0, 10,20,30,1;; }
+  Mesh M { 3; 1.0;2.0;3.0;, 4.0;5.0;6.0;, 7.0;8.0;10.0;; 1; 3;0,1,2;; }
+}
+"""
+    import_text(addon, xdir, body, global_scale=2.0)
+    np.testing.assert_allclose(positions(only_mesh()), [[2, 6, 4], [8, 12, 10], [14, 20, 16]], atol=1e-6)
+    ob = bpy.data.objects["F"]
+    np.testing.assert_allclose(ob.matrix_world.translation, [20, 60, 40], atol=1e-5)
+    np.testing.assert_allclose(ob.scale, [1, 1, 1], atol=1e-6)
+
+
+def test_winding_keeps_the_front_face_facing_front(addon, clean_scene, xdir):
+    import_text(addon, xdir, TRIANGLE)
+    me = only_mesh()
+    # The file's up becomes Blender's up, its camera direction (-Z) Blender's front view (-Y).
+    np.testing.assert_allclose(face_normals(me), [[0, -1, 0]], atol=1e-6)
+    np.testing.assert_allclose(corner_normals(me), [[0, -1, 0]] * 3, atol=1e-4)
+    # Each corner still shows the vertex it had: the corner order is reversed, not the data.
+    assert sorted(corner_verts(me).tolist()) == [0, 1, 2]
+
+
+def test_custom_normals_come_from_their_own_face_lists(addon, clean_scene, xdir):
+    # A quad whose normals are indexed differently from its positions.
+    body = """
+Mesh Q {
+  4;
+  0.0;0.0;0.0;, 1.0;0.0;0.0;, 1.0;1.0;0.0;, 0.0;1.0;0.0;;
+  1;
+  4;3,2,1,0;;
+  MeshNormals {
+    4;
+    0.6;0.0;-0.8;, 0.0;0.6;-0.8;, -0.6;0.0;-0.8;, 0.0;-0.6;-0.8;;
+    1;
+    4;0,1,2,3;;
+  }
+}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    assert me.has_custom_normals
+    file_normals = np.array([[0.6, 0, -0.8], [0, 0.6, -0.8], [-0.6, 0, -0.8], [0, -0.6, -0.8]])
+    normal_of_vertex = {3: 0, 2: 1, 1: 2, 0: 3}  # corner k of the face: vertex faces[k], normal k
+    expected = [file_to_blender(file_normals[normal_of_vertex[v]]) for v in corner_verts(me)]
+    # 4.2 stores custom normals as two 16-bit angles: about 3e-5 of precision.
+    np.testing.assert_allclose(corner_normals(me), expected, atol=1e-4)
+    np.testing.assert_allclose(face_normals(me), [[0, -1, 0]], atol=1e-6)
+
+
+def test_file_normals_can_be_ignored(addon, clean_scene, xdir):
+    import_text(addon, xdir, TRIANGLE, use_file_normals=False)
+    assert not only_mesh().has_custom_normals
+
+
+def test_uvs_have_v_flipped_per_corner(addon, clean_scene, xdir):
+    import_text(addon, xdir, TRIANGLE)
+    me = only_mesh()
+    file_uv = {0: (0.0, 0.0), 1: (0.0, 1.0), 2: (1.0, 0.25)}
+    expected = [(file_uv[v][0], 1.0 - file_uv[v][1]) for v in corner_verts(me)]
+    np.testing.assert_allclose(uvs(me), expected, atol=1e-6)
+
+
+def test_vertex_colors_are_a_point_color_attribute(addon, clean_scene, xdir):
+    body = """
+Mesh C {
+  3;
+  0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;;
+  1;
+  3;0,1,2;;
+  MeshVertexColors {
+    2;
+    0;1.0;0.0;0.0;1.0;,
+    2;0.0;0.25;0.5;0.75;;
+  }
+}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    attr = me.color_attributes["Col"]
+    assert (attr.domain, attr.data_type) == ("POINT", "FLOAT_COLOR")
+    got = np.empty(12, dtype=np.float32)
+    attr.data.foreach_get("color", got)
+    # Vertex 1 is not listed: white with alpha 0, as Wine's loader does.
+    np.testing.assert_allclose(got.reshape(3, 4), [[1, 0, 0, 1], [1, 1, 1, 0], [0, 0.25, 0.5, 0.75]],
+                               atol=1e-6)
+
+
+def test_ngons_stay_ngons(addon, clean_scene, xdir):
+    body = """
+Mesh P {
+  6;
+  0.0;0.0;0.0;, 2.0;0.0;0.0;, 3.0;1.0;0.0;, 1.0;2.0;0.0;, -1.0;1.0;0.0;, 4.0;4.0;0.0;;
+  2;
+  5;0,1,2,3,4;,
+  3;2,5,3;;
+}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    assert polygon_sizes(me).tolist() == [5, 3]
+    assert len(me.loops) == 8
+    assert corner_verts(me)[:5].tolist() == [4, 3, 2, 1, 0]  # reversed for the mirror
+
+
+def test_degenerate_faces_are_dropped_with_one_warning(addon, clean_scene, xdir):
+    body = """
+Mesh Broken {
+  4;
+  0.0;0.0;0.0;, 1.0;0.0;0.0;, 1.0;1.0;0.0;, 0.0;1.0;0.0;;
+  5;
+  3;0,1,2;,
+  3;0,2,2;,
+  3;0,1,3;,
+  3;3,3,3;,
+  4;0,1,2,3;;
+  MeshMaterialList {
+    2; 5; 0,1,0,1,1;;
+    Material A { 1;0;0;1;; 0; 0;0;0;; 0;0;0;; }
+    Material B { 0;1;0;1;; 0; 0;0;0;; 0;0;0;; }
+  }
+}
+"""
+    result = import_text(addon, xdir, body)
+    me = only_mesh()
+    assert polygon_sizes(me).tolist() == [3, 3, 4]
+    # The per-face material indices stay with their faces.
+    assert material_indices(me).tolist() == [0, 0, 1]
+    dropped = [w for w in result.warnings if "degenerate" in w]
+    assert dropped == ["mesh Broken: 2 degenerate faces dropped (fewer than 3 corners, an index out "
+                       "of range or a repeated vertex)"]
+
+
+def test_out_of_range_index_from_a_model_never_reaches_blender(addon, clean_scene):
+    # The codec rejects such files; a model built by hand must still not crash Blender.
+    from test_import_support import importer
+
+    imp = importer(addon)
+    model = __import__(addon.__name__ + ".xfile_core.model", fromlist=["Mesh"])
+    mesh = model.Mesh(name="Bad", positions=np.zeros((3, 3)),
+                      faces=model.FaceList(np.array([3, 3, 2]), np.array([0, 1, 2, 0, 1, 99, 0, 1])))
+    mesh.positions[:, 0] = [0, 1, 0]
+    mesh.positions[:, 1] = [0, 0, 1]
+    result = imp.import_scene(bpy.context, model.Scene(meshes=[mesh]), imp.ImportOptions())
+    me = only_mesh()
+    assert len(me.polygons) == 1
+    assert me.validate() is False  # nothing left for Blender to repair
+    assert any("Bad: 2 degenerate faces dropped" in w for w in result.warnings)
+
+
+MERGE = """
+Mesh Seam {
+  5;
+  0.0;0.0;0.0;, 1.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;1.0;0.0;, 1.0;0.0;0.0;;
+  2;
+  3;0,2,1;,
+  3;4,2,3;;
+  MeshTextureCoords { 5; 0.0;0.0;, 1.0;0.0;, 0.0;1.0;, 1.0;1.0;, 0.5;0.5;; }
+  VertexDuplicationIndices { 5; 4; 0,1,2,3,1;; }
+}
+"""
+
+
+def test_merge_duplicates_welds_through_vertex_duplication_indices(addon, clean_scene, xdir):
+    import_text(addon, xdir, MERGE, merge_duplicates=True)
+    me = only_mesh()
+    assert len(me.vertices) == 4
+    np.testing.assert_allclose(positions(me), [[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]], atol=1e-6)
+    # The seam survives on the corners: vertex 1 shows UV (1, 1) in face 0 and (0.5, 0.5) in face 1.
+    cv, uv = corner_verts(me), uvs(me)
+    assert sorted(map(tuple, uv[cv == 1].round(6).tolist())) == [(0.5, 0.5), (1.0, 1.0)]
+    assert len(me.edges) == 5  # the two triangles now share an edge
+
+
+def test_without_merge_the_file_vertices_stay(addon, clean_scene, xdir):
+    import_text(addon, xdir, MERGE)
+    assert len(only_mesh().vertices) == 5
+    assert len(only_mesh().edges) == 6
+
+
+def test_decldata_texcoords_are_reinterpreted_bits(addon, clean_scene, xdir):
+    # Element (FLOAT2, TEXCOORD, usage index 1); the DWORDs are float bits:
+    # 1065353216 = 1.0f, 1056964608 = 0.5f, 1048576000 = 0.25f, 0 = 0.0f.
+    body = """
+Mesh D {
+  3;
+  0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;;
+  1;
+  3;0,1,2;;
+  DeclData {
+    1;
+    1;0;5;1;;
+    6;
+    1065353216,1056964608,0,1048576000,1056964608,0;
+  }
+}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    file_uv = {0: (1.0, 0.5), 1: (0.0, 0.25), 2: (0.5, 0.0)}
+    expected = [(file_uv[v][0], 1.0 - file_uv[v][1]) for v in corner_verts(me)]
+    np.testing.assert_allclose(uvs(me, "TEXCOORD1"), expected, atol=1e-7)
+
+
+def test_fvfdata_texture_sets_follow_the_fvf_bits(addon, clean_scene, xdir):
+    # FVF 0x10200: two texture sets, set 0 has 3 floats (TEXCOORDSIZE3(0)), set 1 has 2.
+    words = []
+    values = [(1.0, 0.5, 0.25, 0.0, 1.0), (0.5, 0.5, 0.5, 1.0, 0.0), (0.25, 1.0, 0.0, 0.5, 0.5)]
+    for row in values:
+        words += np.array(row, dtype=np.float32).view(np.uint32).tolist()
+    body = f"""
+Mesh V {{
+  3;
+  0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;;
+  1;
+  3;0,1,2;;
+  FVFData {{
+    {0x10200};
+    15;
+    {",".join(str(w) for w in words)};
+  }}
+}}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    cv = corner_verts(me)
+    expected = [(values[v][3], 1.0 - values[v][4]) for v in cv]
+    np.testing.assert_allclose(uvs(me, "TEXCOORD1"), expected, atol=1e-7)
+    # The 3-float set (a cube-map direction) cannot be a UV layer: it is a point attribute.
+    attr = me.attributes["TEXCOORD0"]
+    assert (attr.domain, attr.data_type) == ("POINT", "FLOAT_VECTOR")
+    got = np.empty(9, dtype=np.float32)
+    attr.data.foreach_get("vector", got)
+    np.testing.assert_allclose(got.reshape(3, 3), [row[:3] for row in values], atol=1e-7)
+
+
+@pytest.mark.parametrize("n_face_indexes", [1, 3])
+def test_material_indices_per_face(addon, clean_scene, xdir, n_face_indexes):
+    indexes = "0" if n_face_indexes == 1 else "1,0,1"
+    body = f"""
+Material Shared {{ 0.5;0.5;0.5;1.0;; 0.0; 0;0;0;; 0;0;0;; }}
+Mesh M {{
+  4;
+  0.0;0.0;0.0;, 1.0;0.0;0.0;, 1.0;1.0;0.0;, 0.0;1.0;0.0;;
+  3;
+  3;0,1,2;, 3;0,2,3;, 3;1,2,3;;
+  MeshMaterialList {{
+    2; {n_face_indexes}; {indexes};;
+    {{Shared}}
+    Material Own {{ 1;0;0;1;; 0; 0;0;0;; 0;0;0;; }}
+  }}
+}}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    assert [m.name for m in me.materials] == ["Shared", "Own"]
+    expected = [0, 0, 0] if n_face_indexes == 1 else [1, 0, 1]
+    assert material_indices(me).tolist() == expected
