@@ -7,6 +7,8 @@ extensions repository, whatever the checkout folder is called.
 
 from __future__ import annotations
 
+import importlib
+
 import dev_extension
 
 # Before the first `import bpy`: keep module-mode Blender away from the user's preferences.
@@ -44,3 +46,34 @@ def clean_scene():
 def xdir(tmp_path):
     """A directory for the files a test writes."""
     return tmp_path
+
+
+def _require(addon, module: str, attr: str, source: str):
+    """``module.attr`` of the add-on; an xfail (visible, never a silent skip) while its file is missing.
+
+    Once ``source`` exists the test is real: an import error in it fails the test.
+    """
+    if not (dev_extension.REPO_ROOT / source).is_file():
+        pytest.xfail(f"{source} is not written yet")
+    mod = importlib.import_module(f"{addon.__name__}.{module}")
+    if not hasattr(mod, attr):
+        pytest.xfail(f"{module}.{attr} is not written yet")
+    return getattr(mod, attr)
+
+
+@pytest.fixture
+def import_file(addon):
+    """importer.import_file(context, filepath, options) -> result with .warnings."""
+    return _require(addon, "importer", "import_file", "importer/__init__.py")
+
+
+@pytest.fixture
+def export_file(addon, write_tree):
+    """exporter.export_file(context, filepath, options) -> result with .warnings (it needs the writer)."""
+    return _require(addon, "exporter", "export_file", "exporter/__init__.py")
+
+
+@pytest.fixture
+def write_tree(addon):
+    """The codec's writer: xfile_core.write_tree(tree, path, format=..., float_size=...)."""
+    return _require(addon, "xfile_core", "write_tree", "xfile_core/writer.py")
