@@ -129,7 +129,7 @@ def _x_to_x(src: Path, dst: Path, fmt: str, float_size: int) -> list[str]:
 
     # The tree keeps every object, even those the model does not type, so nothing is lost.
     tree = read_tree(str(src))
-    write_tree(tree, str(dst), format=fmt, float_size=float_size)
+    write_tree(str(dst), tree, format=fmt, float_size=float_size)
     return list(getattr(tree, "warnings", []))
 
 

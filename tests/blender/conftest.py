@@ -75,5 +75,5 @@ def export_file(addon, write_tree):
 
 @pytest.fixture
 def write_tree(addon):
-    """The codec's writer: xfile_core.write_tree(tree, path, format=..., float_size=...)."""
+    """The codec's writer: xfile_core.write_tree(path, tree, format=..., float_size=...)."""
     return _require(addon, "xfile_core", "write_tree", "xfile_core/writer.py")
