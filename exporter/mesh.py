@@ -79,7 +79,7 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
     if triangulate:
         me.calc_loop_triangles()
         n_tris = len(me.loop_triangles)
-        face_corners = _get(me.loop_triangles, "loops", n_tris, np.int32).astype(np.int64)
+        face_corners = _get(me.loop_triangles, "loops", n_tris * 3, np.int32).astype(np.int64)
         face_source = _get(me.loop_triangles, "polygon_index", n_tris, np.int32).astype(np.int64)
         face_sizes = np.full(n_tris, 3, dtype=np.int64)
     else:

@@ -84,6 +84,9 @@ class SceneBuild:
 
 def chosen_objects(context, options: ExportOptions) -> list[bpy.types.Object]:
     """The objects the options pick, before the type rules (view layer order)."""
+    # Objects linked since the last depsgraph update are not in view_layer.objects yet
+    # (scripts and `blender -b` do this); updating only evaluates, it changes no data.
+    context.view_layer.update()
     obs = list(context.view_layer.objects)
     if options.collection:
         col = bpy.data.collections.get(options.collection)
