@@ -14,13 +14,13 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from ..xfile_core import read_file
+from ..xfile_core import XFileError, read_file
 from ..xfile_core.model import Scene
 from . import hierarchy, materials, mesh
 from .build import ImportBuild
 from .options import ImportOptions
 
-__all__ = ["ImportOptions", "ImportResult", "import_file", "import_scene"]
+__all__ = ["ImportOptions", "ImportResult", "XFileError", "import_file", "import_scene"]
 
 # Every kind of datablock an import (this one or the skeleton/animation passes) can create.
 _ID_COLLECTIONS = ("objects", "meshes", "materials", "images", "textures", "node_groups",

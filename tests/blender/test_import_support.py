@@ -29,6 +29,7 @@ def importer(addon):
 def write_x(folder: Path, body: str, name: str = "t.x") -> Path:
     """Write a text `.x` file holding ``body`` after the header."""
     path = Path(folder) / name
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(HEADER + body, encoding="ascii")
     return path
 

@@ -1,0 +1,154 @@
+"""Materials and textures after import: Principled values, blending, image lookup, MMD names."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import struct
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
+from test_import_support import import_text, import_x, write_x
+
+TRI = "3; 0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;; 1; 3;0,1,2;;"
+
+
+def mesh_with_materials(*materials: str) -> str:
+    """A one-triangle mesh whose MeshMaterialList holds the given Material bodies."""
+    mats = "\n".join(materials)
+    return f"Mesh M {{ {TRI} MeshMaterialList {{ {len(materials)}; 1; 0;; {mats} }} }}"
+
+
+def material(name: str, texture: str | None = None, rgba="1;1;1;1", power="0",
+             spec="0;0;0", emit="0;0;0") -> str:
+    tex = f'TextureFilename {{ "{texture}"; }}' if texture is not None else ""
+    return f"Material {name} {{ {rgba};; {power}; {spec};; {emit};; {tex} }}"
+
+
+def write_bmp(path: Path) -> None:
+    """A valid 1x1 24-bit BMP, so that Blender can really load it."""
+    pixel = b"\x00\x00\xff\x00"  # BGR + row padding to 4 bytes
+    header = struct.pack("<2sIHHI", b"BM", 14 + 40 + len(pixel), 0, 0, 54)
+    info = struct.pack("<IiiHHIIiiII", 40, 1, 1, 1, 24, 0, len(pixel), 2835, 2835, 0, 0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(header + info + pixel)
+
+
+def principled(mat: bpy.types.Material) -> PrincipledBSDFWrapper:
+    return PrincipledBSDFWrapper(mat, is_readonly=True)
+
+
+def math_module(addon):
+    return importlib.import_module(addon.__name__ + ".materials_math")
+
+
+def test_material_values_map_to_principled(addon, clean_scene, xdir):
+    body = mesh_with_materials(material("Paint", rgba="0.8;0.4;0.2;0.5", power="20.0",
+                                        spec="0.5;0.25;0.0", emit="0.1;0.2;0.3"))
+    import_text(addon, xdir, body)
+    mat = bpy.data.materials["Paint"]
+    w = principled(mat)
+    np.testing.assert_allclose(w.base_color[:3], [0.8, 0.4, 0.2], atol=1e-6)
+    assert w.alpha == pytest.approx(0.5)
+    assert mat.surface_render_method == "BLENDED"  # transparency shows in EEVEE
+    assert w.roughness == pytest.approx((2.0 / 22.0) ** 0.25, abs=1e-6)
+    assert w.specular == pytest.approx(0.25, abs=1e-6)  # level: half the peak of specularColor
+    np.testing.assert_allclose(w.specular_tint[:3], [1.0, 0.5, 0.0], atol=1e-6)
+    np.testing.assert_allclose(w.emission_color[:3], [0.1, 0.2, 0.3], atol=1e-6)
+    assert w.emission_strength == pytest.approx(1.0)
+    assert bpy.data.meshes["M"].materials[0] == mat
+
+
+def test_opaque_black_material_has_no_emission_and_no_blending(addon, clean_scene, xdir):
+    import_text(addon, xdir, mesh_with_materials(material("Plain", rgba="0.5;0.5;0.5;1.0")))
+    mat = bpy.data.materials["Plain"]
+    w = principled(mat)
+    assert w.emission_strength == 0.0
+    assert w.specular == 0.0
+    assert w.roughness == pytest.approx(1.0)  # power 0: no highlight
+    assert mat.surface_render_method == "DITHERED"
+
+
+@pytest.mark.parametrize("power", [0.0, 1.0, 8.0, 20.0, 64.0, 512.0])
+def test_power_and_roughness_invert_exactly(addon, power):
+    mm = math_module(addon)
+    assert mm.roughness_to_power(mm.power_to_roughness(power)) == pytest.approx(power, rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("rgb", [(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.5, 0.25, 0.0), (0.2, 0.9, 0.4)])
+def test_specular_mapping_inverts_exactly(addon, rgb):
+    mm = math_module(addon)
+    level, tint = mm.specular_to_principled(rgb)
+    np.testing.assert_allclose(mm.principled_to_specular(level, tint), rgb, atol=1e-12)
+
+
+def test_texture_found_case_insensitively_through_backslashes(addon, clean_scene, xdir):
+    write_bmp(xdir / "Maps" / "wood.bmp")
+    result = import_text(addon, xdir, mesh_with_materials(material("Wood", "maps\\\\WOOD.BMP")))
+    img = principled(bpy.data.materials["Wood"]).base_color_texture.image
+    assert Path(bpy.path.abspath(img.filepath)) == xdir / "Maps" / "wood.bmp"
+    assert img.size[:] == (1, 1)
+    assert bpy.data.materials["Wood"]["x_texture_filename"] == "maps\\\\WOOD.BMP"
+    assert not [w for w in result.warnings if "texture" in w]
+
+
+def test_texture_found_in_a_sibling_textures_folder(addon, clean_scene, xdir):
+    write_bmp(xdir / "Textures" / "stone.bmp")
+    path = write_x(xdir / "models", mesh_with_materials(material("Stone", "C:\\\\art\\\\Stone.bmp")))
+    import_x(addon, path)
+    img = principled(bpy.data.materials["Stone"]).base_color_texture.image
+    assert Path(bpy.path.abspath(img.filepath)) == xdir / "Textures" / "stone.bmp"
+
+
+def test_texture_found_in_a_child_textures_folder(addon, clean_scene, xdir):
+    write_bmp(xdir / "textures" / "grass.bmp")
+    import_text(addon, xdir, mesh_with_materials(material("Grass", "grass.bmp")))
+    img = principled(bpy.data.materials["Grass"]).base_color_texture.image
+    assert Path(bpy.path.abspath(img.filepath)) == xdir / "textures" / "grass.bmp"
+
+
+def test_missing_texture_is_one_placeholder_and_one_warning(addon, clean_scene, xdir):
+    body = mesh_with_materials(material("A", "missing.dds"), material("B", "MISSING.dds"))
+    result = import_text(addon, xdir, body)
+    a = principled(bpy.data.materials["A"]).base_color_texture.image
+    b = principled(bpy.data.materials["B"]).base_color_texture.image
+    assert a == b and len(bpy.data.images) == 1
+    assert a.name == "missing.dds"
+    assert Path(a.filepath) == xdir / "missing.dds"  # where the user can put it
+    assert [w for w in result.warnings if "missing" in w.lower()] == [
+        "texture 'missing.dds' not found next to t.x or in a textures folder; using a placeholder"]
+
+
+def test_materials_using_one_file_share_one_image(addon, clean_scene, xdir):
+    write_bmp(xdir / "skin.bmp")
+    import_text(addon, xdir, mesh_with_materials(material("A", "skin.bmp"), material("B", "Skin.BMP")))
+    assert len(bpy.data.images) == 1
+    assert (principled(bpy.data.materials["A"]).base_color_texture.image
+            == principled(bpy.data.materials["B"]).base_color_texture.image)
+
+
+def test_mmd_sphere_map_is_split_and_kept(addon, clean_scene, xdir):
+    write_bmp(xdir / "face.bmp")
+    write_bmp(xdir / "shine.sph")
+    import_text(addon, xdir, mesh_with_materials(material("Face", "face.bmp*shine.sph")))
+    mat = bpy.data.materials["Face"]
+    color = principled(mat).base_color_texture.image
+    assert os.path.basename(color.filepath) == "face.bmp"
+    sphere = mat.node_tree.nodes["x_sphere_map"]
+    assert sphere.bl_idname == "ShaderNodeTexImage" and sphere.label == "Sphere map"
+    assert os.path.basename(sphere.image.filepath) == "shine.sph"
+    assert not sphere.outputs["Color"].is_linked  # kept for the user and the exporter, not shaded
+
+
+def test_top_level_material_referenced_twice_is_one_material(addon, clean_scene, xdir):
+    body = f"""
+{material("Steel", rgba="0.3;0.3;0.3;1")}
+Mesh A {{ {TRI} MeshMaterialList {{ 1; 1; 0;; {{Steel}} }} }}
+Mesh B {{ {TRI} MeshMaterialList {{ 1; 1; 0;; {{Steel}} }} }}
+"""
+    import_text(addon, xdir, body)
+    assert [m.name for m in bpy.data.materials] == ["Steel"]
+    assert bpy.data.meshes["A"].materials[0] == bpy.data.meshes["B"].materials[0]
