@@ -32,7 +32,7 @@ from .model import (
     VertexElement,
 )
 from .reader import read_bytes, read_file, read_tree, read_tree_bytes
-# from .writer import FORMATS, write_bytes, write_file, write_tree, write_tree_bytes
+from .writer import FORMATS, write_bytes, write_file, write_tree, write_tree_bytes
 
 __all__ = [
     "FORMATS", "Animation", "AnimationKey", "AnimationSet", "DeclData", "EffectInstance",

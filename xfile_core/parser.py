@@ -50,6 +50,7 @@ class Parser:
         self.bufpos = 0
         self.buf_offset = 0
         self._layouts: dict[int, _Layout | None] = {}
+        self.skipped: dict[str, tuple[int, int]] = {}  # undeclared template -> (first offset, count)
 
     # -- tokens ---------------------------------------------------------------------------
     def error(self, message: str, offset: int | None = None) -> XFileError:
@@ -279,6 +280,9 @@ class Parser:
             kind = self.tok[0]
             if not stack:
                 if kind == T.EOF_:
+                    for name, (first, count) in self.skipped.items():
+                        doc.warnings.append(self._where(first) + f"undeclared template {name!r}: "
+                                            f"{count} object{'s' if count > 1 else ''} skipped")
                     return
                 if kind == T.TEMPLATE:
                     template = self.parse_template()
@@ -329,7 +333,8 @@ class Parser:
         guid = self.advance()[1] if self.tok[0] == T.GUID else None
         template = self.registry.get(template_name)
         if template is None:
-            self.doc.warnings.append(self._where(start) + f"undeclared template {template_name!r}: object skipped")
+            first, count = self.skipped.get(template_name, (start, 0))
+            self.skipped[template_name] = (first, count + 1)
             self._skip_object()
             return
         obj = DataObject(template=template_name, name=name, guid=guid, offset=start)

@@ -26,7 +26,7 @@ def read_tree_bytes(data: bytes, source: str = "") -> Document:
     else:
         lexer = TextLexer(payload, source, start, base)
     registry = standard_registry()
-    doc = Document(header=header, registry=registry, source=source)
+    doc = Document(header=header, registry=registry, source=source, error_at=lexer.error)
     try:
         Parser(lexer, registry, doc).parse_document()
     except RecursionError:

@@ -14,10 +14,11 @@ Member values:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
+from .errors import XFileError
 from .header import Header
 from .templates import Template, TemplateRegistry
 
@@ -96,3 +97,11 @@ class Document:
     registry: TemplateRegistry | None = None  # standard templates extended by the file's
     warnings: list[str] = field(default_factory=list)
     source: str = ""
+    # offset -> XFileError with the file's own position format (line:column or byte)
+    error_at: Callable[[str, int], XFileError] | None = field(default=None, repr=False, compare=False)
+
+    def error(self, message: str, offset: int = 0) -> XFileError:
+        """An error located at ``offset`` of this document."""
+        if self.error_at is not None:
+            return self.error_at(message, offset)
+        return XFileError(message, source=self.source)

@@ -1,0 +1,482 @@
+"""The generic tree to bytes, in every encoding, and atomic file writing.
+
+Text follows the canonical separator grammar (FORMAT.md §2.4): every value ends
+with ';', array elements are separated by ',', and a struct's own ';' stacks
+on its last member's. Bulk arrays are formatted with one ``%`` operation over a
+format string built per element shape, never value by value in Python.
+Binary merges consecutive numbers into integer and float lists (FORMAT.md §3).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import struct
+import tempfile
+
+import numpy as np
+
+from .errors import XFileError
+from .header import FLOAT_SIZES, FORMATS, Header
+from .model import Scene
+from .mszip import compress
+from .templates import FLOAT_TYPES, INT_TYPES, STRING_TYPES, Member, Template, TemplateRegistry, standard_registry
+from .tree import DataObject, Document, Reference, Rows
+
+__all__ = ["FORMATS", "write_bytes", "write_file", "write_tree", "write_tree_bytes"]
+
+_NAME_OK = re.compile(r"[A-Za-z_][A-Za-z0-9_\-.]*\Z")
+_MAX_INDENT = 16
+
+
+def _check_options(fmt: str, float_size: int) -> None:
+    if fmt not in FORMATS:
+        raise XFileError(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}")
+    if float_size not in FLOAT_SIZES:
+        raise XFileError(f"unknown float size {float_size!r}: expected 32 or 64")
+
+
+def _check_name(name: str, what: str) -> None:
+    if not _NAME_OK.match(name):
+        raise XFileError(f"{what} name {name!r} is not a valid .x identifier")
+
+
+def _check_finite(values: np.ndarray, what: str) -> None:
+    if values.dtype.kind == "f" and len(values) and not np.isfinite(values).all():
+        raise XFileError(f"{what} holds a NaN or infinite value, which .x readers cannot read")
+
+
+class _Layouts:
+    """Per-template leaf kinds ('i' integer, 'f' float) for an element with a given variable count."""
+
+    def __init__(self) -> None:
+        self._cache: dict[tuple[int, int], tuple[str, str]] = {}
+
+    def element(self, template: Template, count: int, float_fmt: str) -> tuple[str, str]:
+        """(text format of one element, kinds string) for ``template`` with ``count`` variable values."""
+        key = (id(template), count)
+        if key not in self._cache:
+            self._cache[key] = self._build(template, count, float_fmt)
+        return self._cache[key]
+
+    def _build(self, template: Template, count: int, float_fmt: str) -> tuple[str, str]:
+        fmt, kinds = [], []
+        for member in template.members:
+            if member.ref is not None:
+                sub_fmt, sub_kinds = self._build(member.ref, count, float_fmt)
+                n = _fixed_count(member, count)
+                fmt.append(",".join([sub_fmt] * n) + ";" if member.dims else sub_fmt + ";")
+                kinds.append(sub_kinds * n)
+            else:
+                leaf = "%d" if member.type in INT_TYPES else float_fmt
+                kind = "i" if member.type in INT_TYPES else "f"
+                n = _fixed_count(member, count)
+                fmt.append(",".join([leaf] * n) + ";")
+                kinds.append(kind * n)
+        return "".join(fmt), "".join(kinds)
+
+
+def _fixed_count(member: Member, count: int) -> int:
+    if not member.dims:
+        return 1
+    n = 1
+    for dim in member.dims:
+        n *= count if isinstance(dim, str) else dim
+    return n
+
+
+def _variable_counts(rows: Rows, template: Template, layouts: _Layouts) -> np.ndarray:
+    """The variable-array size of every element (0 for fixed-size structs)."""
+    _, fixed = layouts.element(template, 0, "%f")
+    return np.diff(rows.starts) - len(fixed)
+
+
+def _used_templates(doc: Document, registry: TemplateRegistry) -> list[Template]:
+    names: dict[str, None] = {}
+    stack = list(doc.objects)
+    while stack:
+        obj = stack.pop()
+        if isinstance(obj, DataObject):
+            names.setdefault(obj.template.lower())
+            stack.extend(obj.children)
+    ordered: list[Template] = []
+    seen: set[str] = set()
+    wanted = [t for t in doc.templates] + [registry.get(n) for n in sorted(names)]
+    for template in wanted:
+        if template is None:
+            continue
+        for dep in registry.dependencies(template):
+            if dep.name.lower() not in seen:
+                seen.add(dep.name.lower())
+                ordered.append(dep)
+    return ordered
+
+
+# -- text ----------------------------------------------------------------------------------------
+class _TextWriter:
+    def __init__(self, registry: TemplateRegistry, float_size: int) -> None:
+        self.registry = registry
+        self.float_fmt = "%.6f" if float_size == 32 else "%.12f"
+        self.layouts = _Layouts()
+        self.out: list[str] = []
+
+    def template(self, t: Template) -> None:
+        lines = [f"template {t.name} {{"]
+        if t.guid:
+            lines.append(f" <{t.guid}>")
+        for m in t.members:
+            dims = "".join(f"[{d}]" for d in m.dims)
+            lines.append(f" {'array ' if m.dims else ''}{m.type} {m.name}{dims};")
+        if t.restriction == "open":
+            lines.append(" [...]")
+        elif t.restriction:
+            lines.append(" [" + ", ".join(f"{n} <{g}>" if g else n for n, g in t.restriction) + "]")
+        lines.append("}\n")
+        self.out.append("\n".join(lines) + "\n")
+
+    def objects(self, objects: list[DataObject]) -> None:
+        stack: list[tuple[object, int]] = [(o, 0) for o in reversed(objects)]
+        while stack:
+            item, depth = stack.pop()
+            pad = " " * min(depth, _MAX_INDENT)
+            if item == "}":
+                self.out.append(pad + "}\n")
+                continue
+            if isinstance(item, Reference):
+                self.out.append(pad + "{ " + " ".join(
+                    x for x in (item.name, f"<{item.guid}>" if item.guid else None) if x) + " }\n")
+                continue
+            obj: DataObject = item
+            template = self.registry.get(obj.template)
+            if template is None:
+                raise XFileError(f"no template {obj.template!r} is known for writing")
+            _check_name(obj.template, "template")
+            head = obj.template
+            if obj.name:
+                _check_name(obj.name, f"{obj.template}")
+                head += " " + obj.name
+            self.out.append(f"{pad}{head} {{" + (f" <{obj.guid}>" if obj.guid else "") + "\n")
+            self.members(template, obj.members, pad + " ", obj)
+            stack.append(("}", depth))
+            stack.extend((c, depth + 1) for c in reversed(obj.children))
+
+    def members(self, template: Template, values: dict, pad: str, obj: DataObject) -> None:
+        vals = list(values.values())
+        for member, value in zip(template.members, vals, strict=False):
+            self.out.append(pad + self.value(member, value, f"{obj.template}.{member.name}") + "\n")
+
+    def value(self, member: Member, value, what: str) -> str:
+        kind = member.type
+        if not member.dims:
+            if kind in INT_TYPES:
+                return "%d;" % int(value)
+            if kind in FLOAT_TYPES:
+                _check_finite(np.asarray([value], dtype=np.float64), what)
+                return self.float_fmt % value + ";"
+            if kind in STRING_TYPES:
+                return self.string(value, what) + ";"
+            if kind == "VOID":
+                return ""
+            return self.struct(member.ref, value, what) + ";"
+        if kind in INT_TYPES or kind in FLOAT_TYPES:
+            arr = np.asarray(value).ravel()
+            if kind in FLOAT_TYPES:
+                arr = arr.astype(np.float64)
+                _check_finite(arr, what)
+                leaf = self.float_fmt
+            else:
+                arr = arr.astype(np.int64)
+                leaf = "%d"
+            if len(arr) == 0:
+                return ";"
+            return ((leaf + ",") * (len(arr) - 1) + leaf) % tuple(arr.tolist()) + ";"
+        if kind in STRING_TYPES:
+            return ",".join(self.string(s, what) for s in value) + ";"
+        if isinstance(value, Rows):
+            return self.rows(member.ref, value, what) + ";"
+        return ",\n".join(self.struct(member.ref, v, what) for v in value) + ";"
+
+    def struct(self, template: Template, value: dict, what: str) -> str:
+        return "".join(self.value(m, v, what) for m, v in zip(template.members, value.values(), strict=False))
+
+    def rows(self, template: Template, rows: Rows, what: str) -> str:
+        n = len(rows)
+        if n == 0:
+            return ""
+        flat = np.asarray(rows.flat)
+        _check_finite(flat.astype(np.float64), what)
+        counts = _variable_counts(rows, template, self.layouts)
+        first = int(counts[0])
+        if np.all(counts == first):
+            element = self.layouts.element(template, first, self.float_fmt)[0]
+            fmt = (element + ",\n") * (n - 1) + element
+        else:
+            cache: dict[int, str] = {}
+            for c in np.unique(counts).tolist():
+                cache[c] = self.layouts.element(template, c, self.float_fmt)[0]
+            fmt = ",\n".join([cache[c] for c in counts.tolist()])
+        return fmt % tuple(flat.tolist())
+
+    @staticmethod
+    def string(value: str, what: str) -> str:
+        if '"' in value:
+            raise XFileError(f"{what}: a string with '\"' cannot be written in a .x file: {value!r}")
+        return f'"{value}"'
+
+
+def _text_payload(doc: Document, registry: TemplateRegistry, float_size: int) -> bytes:
+    writer = _TextWriter(registry, float_size)
+    for template in _used_templates(doc, registry):
+        writer.template(template)
+    writer.objects(doc.objects)
+    try:
+        return "".join(writer.out).encode("latin-1")
+    except UnicodeEncodeError as exc:
+        raise XFileError(f"text cannot be encoded as Latin-1: {exc.object[exc.start:exc.end]!r}") from None
+
+
+# -- binary --------------------------------------------------------------------------------------
+_TYPE_CODES = {"WORD": 40, "DWORD": 41, "FLOAT": 42, "DOUBLE": 43, "CHAR": 44, "UCHAR": 45, "SWORD": 46,
+               "SDWORD": 47, "VOID": 48, "STRING": 49, "LPSTR": 49, "UNICODE": 50, "CSTRING": 51,
+               "BYTE": 45, "ULONGLONG": 41}
+
+
+def _guid_bytes(guid: str) -> bytes:
+    h = guid.replace("-", "")
+    if len(h) != 32:
+        raise XFileError(f"malformed GUID {guid!r}")
+    return struct.pack("<IHH", int(h[:8], 16), int(h[8:12], 16), int(h[12:16], 16)) + bytes.fromhex(h[16:])
+
+
+class _BinaryWriter:
+    def __init__(self, registry: TemplateRegistry, float_size: int) -> None:
+        self.registry = registry
+        self.float_dtype = np.dtype("<f4") if float_size == 32 else np.dtype("<f8")
+        self.layouts = _Layouts()
+        self.out: list[bytes] = []
+        self.pending: list[tuple[str, np.ndarray]] = []  # numbers not yet written, as ('i'|'f', values)
+
+    def word(self, code: int) -> None:
+        self.out.append(struct.pack("<H", code))
+
+    def name(self, text: str) -> None:
+        raw = text.encode("latin-1")
+        self.out.append(struct.pack("<HI", 1, len(raw)) + raw)
+
+    def guid(self, guid: str) -> None:
+        self.out.append(struct.pack("<H", 5) + _guid_bytes(guid))
+
+    def string(self, text: str) -> None:
+        self.flush()
+        raw = text.encode("latin-1")
+        self.out.append(struct.pack("<HI", 2, len(raw)) + raw + struct.pack("<H", 20))
+
+    def numbers(self, kind: str, values: np.ndarray) -> None:
+        if len(values):
+            self.pending.append((kind, values))
+
+    def flush(self) -> None:
+        merged: list[tuple[str, list[np.ndarray]]] = []
+        for kind, values in self.pending:
+            if merged and merged[-1][0] == kind:
+                merged[-1][1].append(values)
+            else:
+                merged.append((kind, [values]))
+        for kind, parts in merged:
+            values = np.concatenate(parts) if len(parts) > 1 else parts[0]
+            if kind == "i":
+                data = (np.asarray(values).astype(np.int64) & 0xFFFFFFFF).astype("<u4")
+                self.out.append(struct.pack("<HI", 6, len(data)) + data.tobytes())
+            else:
+                data = np.asarray(values, dtype=np.float64).astype(self.float_dtype)
+                self.out.append(struct.pack("<HI", 7, len(data)) + data.tobytes())
+        self.pending = []
+
+    def template(self, t: Template) -> None:
+        self.word(31)
+        self.name(t.name)
+        self.word(10)
+        if t.guid:
+            self.guid(t.guid)
+        for m in t.members:
+            if m.dims:
+                self.word(52)
+            if m.type in _TYPE_CODES:
+                self.word(_TYPE_CODES[m.type])
+            else:
+                self.name(m.type)
+            self.name(m.name)
+            for dim in m.dims:
+                self.word(14)
+                if isinstance(dim, str):
+                    self.name(dim)
+                else:
+                    self.out.append(struct.pack("<HI", 3, dim))
+                self.word(15)
+            self.word(20)
+        if t.restriction == "open":
+            self.word(14)
+            for _ in range(3):
+                self.word(18)
+            self.word(15)
+        elif t.restriction:
+            self.word(14)
+            for i, (child, guid) in enumerate(t.restriction):
+                if i:
+                    self.word(19)
+                self.name(child)
+                if guid:
+                    self.guid(guid)
+            self.word(15)
+        self.word(11)
+
+    def objects(self, objects: list[DataObject]) -> None:
+        stack: list[object] = list(reversed(objects))
+        while stack:
+            item = stack.pop()
+            if item == "}":
+                self.flush()
+                self.word(11)
+                continue
+            if isinstance(item, Reference):
+                self.flush()
+                self.word(10)
+                if item.name:
+                    self.name(item.name)
+                if item.guid:
+                    self.guid(item.guid)
+                self.word(11)
+                continue
+            obj: DataObject = item
+            template = self.registry.get(obj.template)
+            if template is None:
+                raise XFileError(f"no template {obj.template!r} is known for writing")
+            self.name(obj.template)
+            if obj.name:
+                self.name(obj.name)
+            self.word(10)
+            if obj.guid:
+                self.guid(obj.guid)
+            self.members(template, obj.members, obj.template)
+            self.flush()
+            stack.append("}")
+            stack.extend(reversed(obj.children))
+
+    def members(self, template: Template, values: dict, what: str) -> None:
+        for member, value in zip(template.members, values.values(), strict=False):
+            self.value(member, value, f"{what}.{member.name}")
+
+    def value(self, member: Member, value, what: str) -> None:
+        kind = member.type
+        if kind in INT_TYPES:
+            self.numbers("i", np.atleast_1d(np.asarray(value)).ravel())
+        elif kind in FLOAT_TYPES:
+            arr = np.atleast_1d(np.asarray(value, dtype=np.float64)).ravel()
+            _check_finite(arr, what)
+            self.numbers("f", arr)
+        elif kind in STRING_TYPES:
+            for text in (value if member.dims else [value]):
+                self.string(text)
+        elif kind == "VOID":
+            return
+        elif isinstance(value, Rows):
+            self.rows(member.ref, value, what)
+        elif member.dims:
+            for element in value:
+                self.members(member.ref, element, what)
+        else:
+            self.members(member.ref, value, what)
+
+    def rows(self, template: Template, rows: Rows, what: str) -> None:
+        n = len(rows)
+        if n == 0:
+            return
+        flat = np.asarray(rows.flat)
+        _check_finite(flat.astype(np.float64), what)
+        counts = _variable_counts(rows, template, self.layouts)
+        if np.all(counts == counts[0]):
+            kinds = self.layouts.element(template, int(counts[0]), "%f")[1] * n
+        else:
+            kinds = "".join(self.layouts.element(template, c, "%f")[1] for c in counts.tolist())
+        mask = np.frombuffer(kinds.encode(), dtype=np.uint8) == ord("f")
+        if not mask.any() or mask.all():
+            self.numbers("f" if mask.all() else "i", flat)
+            return
+        cuts = np.flatnonzero(np.diff(mask.astype(np.int8))) + 1
+        bounds = [0, *cuts.tolist(), len(flat)]
+        for a, b in zip(bounds[:-1], bounds[1:], strict=False):
+            self.numbers("f" if mask[a] else "i", flat[a:b])
+
+
+def _binary_payload(doc: Document, registry: TemplateRegistry, float_size: int) -> bytes:
+    writer = _BinaryWriter(registry, float_size)
+    for template in _used_templates(doc, registry):
+        writer.template(template)
+    writer.objects(doc.objects)
+    writer.flush()
+    return b"".join(writer.out)
+
+
+# -- entry points ----------------------------------------------------------------------------------
+def write_tree_bytes(doc: Document, format: str = "txt", float_size: int = 32) -> bytes:
+    """Serialize a tree in the given encoding."""
+    _check_options(format, float_size)
+    registry = doc.registry or standard_registry()
+    header = Header(version="0303", format=format, float_size=float_size)
+    if header.is_binary:
+        payload = _binary_payload(doc, registry, float_size)
+    else:
+        payload = b"\n" + _text_payload(doc, registry, float_size)
+    if header.is_compressed:
+        payload = compress(payload)
+    return header.to_bytes() + payload
+
+
+def write_bytes(scene: Scene, format: str = "txt", float_size: int = 32) -> bytes:
+    """Serialize a typed scene in the given encoding."""
+    from .encode import encode_scene
+
+    return write_tree_bytes(encode_scene(scene), format, float_size)
+
+
+def write_tree(path: str | os.PathLike, doc: Document, format: str = "txt", float_size: int = 32) -> None:
+    """Write a tree to ``path`` atomically."""
+    _atomic_write(path, write_tree_bytes(doc, format, float_size))
+
+
+def write_file(path: str | os.PathLike, scene: Scene, format: str = "txt", float_size: int = 32) -> None:
+    """Write a scene to ``path`` atomically: an existing file is replaced only by a complete one."""
+    _atomic_write(path, write_bytes(scene, format, float_size))
+
+
+def _file_mode(path: str) -> int:
+    """Keep an existing file's permissions; new files get the usual umask-based mode, not mkstemp's 0600."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
+def _atomic_write(path: str | os.PathLike, data: bytes) -> None:
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise XFileError(f"cannot write the file: the folder {folder} does not exist", source=path)
+    fd, tmp = -1, ""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+        with os.fdopen(fd, "wb") as f:
+            fd = -1
+            f.write(data)
+        os.chmod(tmp, _file_mode(path))
+        os.replace(tmp, path)
+        tmp = ""
+    except OSError as exc:
+        raise XFileError(f"cannot write the file: {exc.strerror or exc}", source=path) from None
+    finally:
+        if fd >= 0:
+            os.close(fd)
+        if tmp and os.path.exists(tmp):
+            os.unlink(tmp)
