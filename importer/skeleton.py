@@ -5,7 +5,8 @@ Rules (issue 4):
   first common frame of the skeleton, and every frame on those paths. Other frames
   (including the skinned mesh's own frame, unless it lies on such a path) stay objects.
 - Meshes that share a bone name belong to the same skeleton; skeletons whose bone sets
-  overlap are merged, so each connected skeleton gives exactly one armature.
+  overlap, or whose root hangs below another skeleton's bone, are merged (with the frames
+  between them), so each connected skeleton gives exactly one armature.
 - SkinWeights naming a frame that does not exist: the bone is reported in
   ``SkeletonPlan.missing`` (the importer warns and still creates the vertex group, so
   the weights survive, e.g. anim_test.x names 4 bones of which 2 exist).
@@ -19,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..xfile_core.model import Frame, Mesh, Scene  # noqa: TID252 (the extension needs relative imports)
+    from ..xfile_core.model import Frame, Mesh, Scene
 
 
 @dataclass
@@ -76,6 +77,13 @@ def _bone_set(named: list[Frame], parent: dict[int, Frame | None]) -> tuple[set[
     return ids, lca
 
 
+def _hangs_below(plan: SkeletonPlan, other_ids: set[int], parent: dict[int, Frame | None]) -> bool:
+    """True when an ancestor of ``plan``'s root frame is a bone of the other plan."""
+    if not plan.bones:
+        return False
+    return any(id(f) in other_ids for f in _ancestry(plan.bones[0], parent)[1:])
+
+
 def plan_skeletons(scene: Scene) -> list[SkeletonPlan]:
     """Group the skinned meshes into skeletons and list each skeleton's bones."""
     by_name, parent, order = _frame_tables(scene)
@@ -114,7 +122,8 @@ def plan_skeletons(scene: Scene) -> list[SkeletonPlan]:
         else:
             plans.append(plan)  # no bone exists: vertex groups only
 
-    # Two groups whose bone sets overlap through shared ancestors become one armature.
+    # Groups whose bone sets overlap, or where one skeleton hangs below a bone of another
+    # (kW Xport's head skeleton below the torso's spine), are one connected skeleton.
     merged = True
     while merged:
         merged = False
@@ -122,7 +131,7 @@ def plan_skeletons(scene: Scene) -> list[SkeletonPlan]:
             for j in range(i + 1, len(plans)):
                 a, b = plans[i], plans[j]
                 ia, ib = set(map(id, a.bones)), set(map(id, b.bones))
-                if ia & ib:
+                if ia & ib or _hangs_below(a, ib, parent) or _hangs_below(b, ia, parent):
                     named_frames = [f for f in a.bones + b.bones if f.name in (a.named | b.named)]
                     ids, _ = _bone_set(named_frames, parent)
                     a.bones = [f for f in order if id(f) in ids]

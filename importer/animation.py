@@ -1,0 +1,372 @@
+"""AnimationSets as Blender actions (issue 4).
+
+- Each Animation is sampled into local frame matrices (row-vector, file space) at the union
+  of its key times: scale and position linearly, rotation by slerp, components without
+  keys taken from the frame's FrameTransformMatrix; matrix keys (types 3 and 4) are used
+  as they are. Local = S · R · T with R the Hamilton matrix of the stored (w, x, y, z)
+  (FORMAT.md §6: that is the file's row-vector matrix as written).
+- A bone's basis is ``left · cv(Local) · right`` (factors from the armature pass); an
+  object's is ``X · cv(Local)`` with ``X`` its import basis times ``cv(Local_rest)⁻¹``,
+  whatever parenting the hierarchy pass chose. Bases are split into location, quaternion
+  (sign-continuous) and scale F-curves, filled in bulk.
+- Time: ticks / ticks-per-second · scene fps; tick 0 is frame 0.
+- One Action per AnimationSet, named after it. The first is assigned, the others are
+  stashed in muted NLA tracks; all get a fake user. With slotted actions (4.4+) one Action
+  holds a slot per animated ID; in 4.2 an action animates one ID, so each further ID gets
+  its own action named "<set>|<object>".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import bpy
+import numpy as np
+
+from .. import compat
+from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
+
+if TYPE_CHECKING:
+    from ..xfile_core.model import Animation, Frame
+    from .build import ImportBuild
+
+DEFAULT_TICKS_PER_SECOND = 4800  # the DirectX SDK convention when AnimTicksPerSecond is absent
+
+
+# --- bpy-free math ---------------------------------------------------------------------------
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Hamilton column-vector rotation matrices of unit quaternions (n, 4) as (w, x, y, z)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    m = np.empty((len(q), 3, 3))
+    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    m[:, 0, 1] = 2 * (x * y - w * z)
+    m[:, 0, 2] = 2 * (x * z + w * y)
+    m[:, 1, 0] = 2 * (x * y + w * z)
+    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    m[:, 1, 2] = 2 * (y * z - w * x)
+    m[:, 2, 0] = 2 * (x * z - w * y)
+    m[:, 2, 1] = 2 * (y * z + w * x)
+    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return m
+
+
+def matrix_to_quat(m: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) of rotation matrices (n, 3, 3), column-vector convention."""
+    n = len(m)
+    q = np.empty((n, 4))
+    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    diag = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
+    case = np.where(tr > diag.max(axis=1), 3, diag.argmax(axis=1))
+    # w largest
+    s = case == 3
+    if s.any():
+        r = np.sqrt(np.maximum(1.0 + tr[s], 1e-300)) * 2
+        q[s, 0] = 0.25 * r
+        q[s, 1] = (m[s, 2, 1] - m[s, 1, 2]) / r
+        q[s, 2] = (m[s, 0, 2] - m[s, 2, 0]) / r
+        q[s, 3] = (m[s, 1, 0] - m[s, 0, 1]) / r
+    for axis in range(3):
+        s = case == axis
+        if not s.any():
+            continue
+        i, j, k = axis, (axis + 1) % 3, (axis + 2) % 3
+        r = np.sqrt(np.maximum(1.0 + m[s, i, i] - m[s, j, j] - m[s, k, k], 1e-300)) * 2
+        q[s, 0] = (m[s, k, j] - m[s, j, k]) / r
+        q[s, 1 + i] = 0.25 * r
+        q[s, 1 + j] = (m[s, j, i] + m[s, i, j]) / r
+        q[s, 1 + k] = (m[s, k, i] + m[s, i, k]) / r
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def make_continuous(q: np.ndarray) -> np.ndarray:
+    """Flip quaternion signs so consecutive keys never take the long way round."""
+    if len(q) < 2:
+        return q
+    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
+    flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0, -1.0, 1.0))])
+    return q * flips[:, None]
+
+
+def _interval(key_times: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index of the key at or before each time, and the 0..1 fraction to the next (clamped)."""
+    i = np.clip(np.searchsorted(key_times, times, side="right") - 1, 0, len(key_times) - 1)
+    j = np.minimum(i + 1, len(key_times) - 1)
+    span = key_times[j] - key_times[i]
+    f = np.where(span > 0, (times - key_times[i]) / np.where(span > 0, span, 1), 0.0)
+    return i, np.clip(f, 0.0, 1.0)
+
+
+def lerp_keys(key_times: np.ndarray, values: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Linear interpolation of vector keys, held constant outside the key range."""
+    i, f = _interval(key_times, times)
+    j = np.minimum(i + 1, len(key_times) - 1)
+    return values[i] * (1 - f)[:, None] + values[j] * f[:, None]
+
+
+def slerp_keys(key_times: np.ndarray, quats: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Spherical interpolation of quaternion keys (shortest arc), constant outside the range."""
+    q = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+    i, f = _interval(key_times, times)
+    j = np.minimum(i + 1, len(key_times) - 1)
+    a, b = q[i], q[j].copy()
+    d = np.einsum("ij,ij->i", a, b)
+    b[d < 0] *= -1
+    d = np.abs(d)
+    theta = np.arccos(np.clip(d, -1, 1))
+    small = theta < 1e-6
+    st = np.where(small, 1.0, np.sin(theta))
+    wa = np.where(small, 1 - f, np.sin((1 - f) * theta) / st)
+    wb = np.where(small, f, np.sin(f * theta) / st)
+    out = a * wa[:, None] + b * wb[:, None]
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def decompose_row(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A row-vector 4x4 as scale (3,), quaternion (4,) and translation (3,): M = S · R · T."""
+    a = np.asarray(m, dtype=np.float64)[:3, :3]
+    s = np.linalg.norm(a, axis=1)
+    s = np.where(s > 0, s, 1.0)
+    r = a / s[:, None]
+    if np.linalg.det(r) < 0:
+        s, r = -s, -r
+    return s, matrix_to_quat(r[None])[0], np.asarray(m, dtype=np.float64)[3, :3].copy()
+
+
+def sample_local(anim: Animation, rest: np.ndarray | None,
+                 extra_times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Key times (ticks) and local row-vector matrices (n, 4, 4) of one Animation, plus notes.
+
+    ``extra_times`` (the key times of the whole set) are added inside the animation's own range.
+    """
+    notes: list[str] = []
+    rest = np.eye(4) if rest is None else np.asarray(rest, dtype=np.float64)
+    by_type: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    for key in anim.keys:
+        kt = 4 if key.key_type == KEY_MATRIX_DOC else key.key_type
+        times = np.asarray(key.times, dtype=np.float64).ravel()
+        values = np.asarray(key.values, dtype=np.float64).reshape(len(times), -1)
+        if len(times) == 0:
+            continue
+        width = {KEY_ROTATION: 4, KEY_SCALE: 3, KEY_POSITION: 3, KEY_MATRIX: 16}.get(kt)
+        if width is None:
+            notes.append(f"AnimationKey type {key.key_type} is not a known key type; skipped")
+            continue
+        if values.shape[1] < width:
+            notes.append(f"AnimationKey type {key.key_type} has {values.shape[1]} values per key, "
+                         f"needs {width}; skipped")
+            continue
+        order = np.argsort(times, kind="stable")
+        times, values = times[order], values[order, :width]
+        if kt in by_type:  # several keys of one type: merge them
+            t0, v0 = by_type[kt]
+            times, values = np.concatenate([t0, times]), np.concatenate([v0, values])
+            order = np.argsort(times, kind="stable")
+            times, values = times[order], values[order]
+        by_type[kt] = (times, values)
+    if not by_type:
+        return np.zeros(0), np.zeros((0, 4, 4)), notes
+    if KEY_MATRIX in by_type:
+        if len(by_type) > 1:
+            notes.append("an Animation mixes matrix keys with other keys; the matrix keys win")
+        # D3DX turns matrix keys into scale/rotation/position keys too; so do we.
+        mtimes, mvalues = by_type[KEY_MATRIX]
+        parts = [decompose_row(m) for m in mvalues.reshape(-1, 4, 4)]
+        by_type = {KEY_SCALE: (mtimes, np.array([p[0] for p in parts])),
+                   KEY_ROTATION: (mtimes, np.array([p[1] for p in parts])),
+                   KEY_POSITION: (mtimes, np.array([p[2] for p in parts]))}
+
+    times = np.unique(np.concatenate([t for t, _ in by_type.values()]))
+    if extra_times is not None and len(times) > 1:
+        # Blender interpolates each channel on its own (and quaternions linearly), so keys at
+        # every key time of the set keep all channels exact wherever any channel has a key.
+        inside = extra_times[(extra_times >= times[0]) & (extra_times <= times[-1])]
+        times = np.unique(np.concatenate([times, inside]))
+    rs, rq, rt = decompose_row(rest)
+    n = len(times)
+    scale = lerp_keys(*by_type[KEY_SCALE], times) if KEY_SCALE in by_type else np.tile(rs, (n, 1))
+    quat = slerp_keys(*by_type[KEY_ROTATION], times) if KEY_ROTATION in by_type else np.tile(rq, (n, 1))
+    pos = lerp_keys(*by_type[KEY_POSITION], times) if KEY_POSITION in by_type else np.tile(rt, (n, 1))
+    mats = np.zeros((n, 4, 4))
+    mats[:, :3, :3] = scale[:, :, None] * quat_to_matrix(quat)
+    mats[:, 3, :3] = pos
+    mats[:, 3, 3] = 1.0
+    return times, mats, notes
+
+
+def split_basis(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Blender column-vector matrices (n, 4, 4) = T · R · S as location, quaternion, scale."""
+    loc = m[:, :3, 3].copy()
+    a = m[:, :3, :3]
+    scale = np.linalg.norm(a, axis=1)  # column norms
+    scale = np.where(scale > 0, scale, 1.0)
+    neg = np.linalg.det(a) < 0
+    scale[neg] *= -1
+    rot = a / scale[:, None, :]
+    return loc, make_continuous(matrix_to_quat(rot)), scale
+
+
+# --- Blender ---------------------------------------------------------------------------------
+
+
+@dataclass
+class _Track:
+    """The keyed transforms of one ID (an armature's bones, or one object) in one set."""
+
+    idb: bpy.types.Object
+    channels: list[tuple[str, str, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, bool]] = field(
+        default_factory=list)  # (data path prefix, group, frames, loc, quat, scale, bezier, cyclic)
+
+
+def _blender_batch(build: ImportBuild, mats: np.ndarray) -> np.ndarray:
+    c4 = np.eye(4)
+    c4[:3, :3] = build.conv_scaled if hasattr(build, "conv_scaled") else build.conv
+    return c4 @ np.transpose(mats, (0, 2, 1)) @ np.linalg.inv(c4)
+
+
+def _tick_rate(build: ImportBuild) -> float:
+    opts = build.options
+    if opts.ticks_per_second and opts.ticks_per_second > 0:
+        return float(opts.ticks_per_second)
+    return float(build.scene.ticks_per_second or DEFAULT_TICKS_PER_SECOND)
+
+
+def _frames_by_name(build: ImportBuild) -> dict[str, Frame]:
+    out: dict[str, Frame] = {}
+    for frame, _ in build.scene.all_frames():
+        if frame.name is not None:
+            out.setdefault(frame.name, frame)
+    return out
+
+
+def _fill_fcurve(fcurves, group_kw: str, path: str, index: int, group: str, frames: np.ndarray,
+                 values: np.ndarray, bezier: bool, cyclic: bool) -> None:
+    fc = fcurves.new(path, index=index, **{group_kw: group})
+    n = len(frames)
+    co = np.empty(2 * n, dtype=np.float32)
+    co[0::2] = frames
+    co[1::2] = values
+    fc.keyframe_points.add(n)
+    fc.keyframe_points.foreach_set("co", co)
+    # Interpolation enum values: 0 CONSTANT, 1 LINEAR, 2 BEZIER (blender-notes §6).
+    fc.keyframe_points.foreach_set("interpolation", np.full(n, 2 if bezier else 1, dtype=np.int32))
+    if cyclic:
+        fc.modifiers.new("CYCLES")
+    fc.update()
+
+
+def _write_track(fcurves, group_kw: str, track: _Track) -> None:
+    for prefix, group, frames, loc, quat, scale, bezier, cyclic in track.channels:
+        for i in range(3):
+            _fill_fcurve(fcurves, group_kw, prefix + "location", i, group, frames, loc[:, i], bezier, cyclic)
+        for i in range(4):
+            _fill_fcurve(fcurves, group_kw, prefix + "rotation_quaternion", i, group, frames, quat[:, i],
+                         bezier, cyclic)
+        for i in range(3):
+            _fill_fcurve(fcurves, group_kw, prefix + "scale", i, group, frames, scale[:, i], bezier, cyclic)
+
+
+def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
+    """Turn every AnimationSet into an Action on the armatures and frame objects it moves."""
+    scene = build.scene
+    if not build.options.import_animation or not scene.animation_sets:
+        return []
+    render = build.context.scene.render
+    fps = render.fps / render.fps_base
+    rate = 1.0 if build.options.key_times_are_frames else fps / _tick_rate(build)
+    frames_by_name = _frames_by_name(build)
+    bones: dict[int, tuple] = {}
+    for res in getattr(build, "armatures", []):
+        for fid, name in res.bone_names.items():
+            bones[fid] = (res, name)
+    skinned_obs = {id(ob) for res in getattr(build, "armatures", []) for ob in res.skinned_objects}
+    object_factor: dict[int, np.ndarray] = {}
+
+    actions: list[bpy.types.Action] = []
+    first: list[tuple[bpy.types.ID, bpy.types.Action, object]] = []
+    for aset in scene.animation_sets:
+        set_name = aset.name or "Action"
+        tracks: dict[int, _Track] = {}
+        set_times = np.unique(np.concatenate(
+            [np.asarray(k.times, dtype=np.float64).ravel() for a in aset.animations for k in a.keys] or
+            [np.zeros(0)]))
+        gaps = np.diff(set_times) * rate
+        if len(gaps) and gaps.min() < 0.1:
+            # Blender merges keys closer than 0.01 frame; such files usually store frame numbers.
+            build.warn(f"AnimationSet '{set_name}': keys only {gaps.min():.3g} frames apart at "
+                       f"{_tick_rate(build):g} ticks per second; if its key times are frame numbers, "
+                       "import with 'key times are frames' or set the tick rate")
+        for anim in aset.animations:
+            label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
+            frame = frames_by_name.get(anim.target) if anim.target is not None else None
+            if frame is None:
+                build.warn(f"{label}: no frame has that name; skipped")
+                continue
+            ticks, local, notes = sample_local(anim, frame.matrix, set_times)
+            for note in notes:
+                build.warn(f"{label}: {note}")
+            if len(ticks) == 0:
+                continue
+            mats = _blender_batch(build, local)
+            if id(frame) in bones:
+                res, name = bones[id(frame)]
+                left, right = res.basis_factors[id(frame)]
+                basis = left @ mats @ right
+                idb, prefix, group = res.object, f'pose.bones["{bpy.utils.escape_identifier(name)}"].', name
+            elif id(frame) in build.frame_objects:
+                idb = build.frame_objects[id(frame)]
+                if id(idb) in skinned_obs:
+                    build.warn(f"{label}: the frame holds a skinned mesh, which follows its bones only; "
+                               "the frame's own keys are not imported")
+                    continue
+                fac = object_factor.get(id(idb))
+                if fac is None:
+                    rest = _blender_batch(build, np.eye(4)[None] if frame.matrix is None
+                                          else np.asarray(frame.matrix, dtype=np.float64)[None])[0]
+                    fac = np.array(idb.matrix_basis) @ np.linalg.inv(rest)
+                    object_factor[id(idb)] = fac
+                basis = fac @ mats
+                idb.rotation_mode = "QUATERNION"
+                prefix, group = "", "Object Transforms"
+            else:
+                build.warn(f"{label}: the frame has no object (frames without meshes are not kept); skipped")
+                continue
+            loc, quat, scale = split_basis(basis)
+            bezier = anim.position_quality == 0
+            cyclic = anim.open_closed == 0
+            tr = tracks.setdefault(id(idb), _Track(idb))
+            tr.channels.append((prefix, group, ticks * rate, loc, quat, scale, bezier, cyclic))
+        if not tracks:
+            build.warn(f"AnimationSet '{set_name}' animates nothing; no action made")
+            continue
+        shared = None
+        playing = not first  # the first set that animates anything is the one that plays
+        for k, track in enumerate(tracks.values()):
+            if compat.HAS_SLOTTED_ACTIONS and shared is not None:
+                act = shared
+            else:
+                name = set_name if k == 0 else f"{set_name}|{track.idb.name}"
+                act = build.track(bpy.data.actions.new(name))
+                act.use_fake_user = True
+                actions.append(act)
+                shared = act
+            fcurves, group_kw, slot = compat.action_fcurves(act, track.idb)
+            _write_track(fcurves, group_kw, track)
+            if playing:
+                first.append((track.idb, act, slot))
+            else:
+                compat.stash_in_nla(track.idb, act, slot, mute=True)
+                compat.assign_action(track.idb, None)
+    # The first set is the one that plays; the others wait in muted NLA tracks.
+    for idb, act, slot in first:
+        compat.assign_action(idb, act, slot)
+    if actions:
+        start, end = actions[0].frame_range
+        sc = build.context.scene
+        sc.frame_start = math.floor(start)
+        sc.frame_end = max(math.ceil(end), sc.frame_start + 1)
+    return actions

@@ -1,0 +1,414 @@
+"""Armatures, vertex groups and the Armature modifier for skinned meshes (issue 4).
+
+The math, in Blender's column-vector world space (``cv`` = ``ImportBuild.blender_matrix``):
+
+- The file skins ``v' = Σ w · v · Offset_b · BoneWorld_b`` (row vectors) and ignores the
+  mesh frame's own matrix. Blender deforms ``Σ w · Arm · Pose_b · Rest_b⁻¹ · Arm⁻¹ · Obj · v``.
+- The armature object sits at the world matrix of the frame above the root bone; each
+  skinned mesh object is parented to it with ``matrix_parent_inverse = K`` (its mesh
+  frame's world in armature space), so ``Obj = Arm · K`` exactly, shear included.
+- The bind (raw rest) of a bone named by SkinWeights is ``K · cv(Offset)⁻¹``; other bones
+  take theirs from the hierarchy (``raw_parent · cv(Local)``). Blender's rest must be
+  orthonormal, so ``Rest_b`` is ``raw_b`` without scale (and, in CHILD mode, turned
+  so the bone points at its single child).
+- Then the pose that reproduces the file is ``Pose_b = cv(WorldRel_b) · raw_b⁻¹ · Rest_b``
+  and, bone by bone, ``matrix_basis_b = Rest_b⁻¹ · raw_parent · cv(Local_b) · raw_b⁻¹ · Rest_b``:
+  only the bone's own local matrix is needed, which is what the animation pass uses.
+
+The Rest matrices used for the pose are read back from Blender after edit mode, so the
+float32 head/tail/roll storage cannot drift the pose.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from .skeleton import SkeletonPlan
+
+if TYPE_CHECKING:
+    from ..xfile_core.model import Frame, Mesh
+    from .build import ImportBuild
+
+
+@dataclass
+class ArmatureResult:
+    """What the animation pass needs to key one armature's bones."""
+
+    object: bpy.types.Object
+    bone_names: dict[int, str] = field(default_factory=dict)  # id(frame) -> bone name
+    # id(frame) -> (left, right) with matrix_basis = left · cv(Local) · right
+    basis_factors: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    skinned_objects: list[bpy.types.Object] = field(default_factory=list)  # meshes it deforms
+
+
+# --- bpy-free helpers ------------------------------------------------------------------------
+
+
+def orthonormalize(m: np.ndarray) -> np.ndarray:
+    """The rigid part (rotation and translation) of a 4x4 column-vector matrix."""
+    out = np.eye(4)
+    a = m[:3, :3]
+    u, _, vt = np.linalg.svd(a)
+    r = u @ vt
+    if np.linalg.det(r) < 0:  # a mirrored bind: keep a proper rotation, the pose absorbs the mirror
+        u[:, -1] *= -1
+        r = u @ vt
+    out[:3, :3] = r
+    out[:3, 3] = m[:3, 3]
+    return out
+
+
+def align_y(rest: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``rest`` turned by the smallest rotation that points its Y axis at ``target``."""
+    y = rest[:3, 1] / np.linalg.norm(rest[:3, 1])
+    d = target - rest[:3, 3]
+    d = d / np.linalg.norm(d)
+    axis = np.cross(y, d)
+    s = np.linalg.norm(axis)
+    c = float(np.dot(y, d))
+    if s < 1e-12:
+        if c > 0:
+            return rest
+        # Opposite: turn half a turn around the bone's own X axis.
+        rot = -np.eye(3)
+        x = rest[:3, 0] / np.linalg.norm(rest[:3, 0])
+        rot = 2.0 * np.outer(x, x) - np.eye(3)
+    else:
+        k = axis / s
+        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        rot = np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+    out = rest.copy()
+    out[:3, :3] = rot @ rest[:3, :3]
+    return out
+
+
+def skin_header_warnings(mesh: Mesh, n_vertices: int, label: str) -> list[str]:
+    """Compare XSkinMeshHeader with what the SkinWeights really hold."""
+    header = mesh.skin_header
+    if header is None:
+        return []
+    out = []
+    if header.n_bones != len(mesh.skin_weights):
+        out.append(f"{label}: XSkinMeshHeader says {header.n_bones} bones, "
+                   f"the mesh has {len(mesh.skin_weights)} SkinWeights")
+    counts = np.zeros(n_vertices, dtype=np.int64)
+    for sw in mesh.skin_weights:
+        idx = np.asarray(sw.indices, dtype=np.int64)
+        idx = idx[(idx >= 0) & (idx < n_vertices)]
+        counts += np.bincount(np.unique(idx), minlength=n_vertices)[:n_vertices]
+    per_vertex = int(counts.max()) if n_vertices else 0
+    if per_vertex > header.max_weights_per_vertex:
+        out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_vertex} weights per "
+                   f"vertex, a vertex has {per_vertex}")
+    faces = mesh.faces
+    if len(faces) and mesh.skin_weights:
+        fid = np.repeat(np.arange(len(faces)), faces.sizes)
+        corners = np.asarray(faces.indices, dtype=np.int64)
+        ok = (corners >= 0) & (corners < n_vertices)
+        fid, corners = fid[ok], corners[ok]
+        per_face = np.zeros(len(faces), dtype=np.int64)
+        for sw in mesh.skin_weights:
+            mask = np.zeros(n_vertices, dtype=bool)
+            idx = np.asarray(sw.indices, dtype=np.int64)
+            mask[idx[(idx >= 0) & (idx < n_vertices)]] = True
+            per_face += np.bincount(fid[mask[corners]], minlength=len(faces)).astype(bool)
+        worst = int(per_face.max())
+        if worst > header.max_weights_per_face:
+            out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_face} bones per "
+                       f"face, a face has {worst}")
+    return out
+
+
+# --- vertex groups ---------------------------------------------------------------------------
+
+
+def fill_vertex_group(vg: bpy.types.VertexGroup, indices: np.ndarray, weights: np.ndarray) -> None:
+    """Add ``weights`` at ``indices`` with one ``VertexGroup.add`` per distinct weight value."""
+    if len(indices) == 0:
+        return
+    w32 = np.asarray(weights, dtype=np.float32)
+    values, inverse = np.unique(w32, return_inverse=True)
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(len(values) + 1))
+    idx_sorted = np.asarray(indices, dtype=np.int64)[order].tolist()
+    for k, w in enumerate(values.tolist()):
+        vg.add(idx_sorted[bounds[k]:bounds[k + 1]], w, "REPLACE")
+
+
+def _valid_weights(build: ImportBuild, mesh: Mesh, label: str) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Each SkinWeights' (bone, vertex indices, weights), out-of-range indices dropped with a warning."""
+    n = len(mesh.positions)
+    out = []
+    for sw in mesh.skin_weights:
+        idx = np.asarray(sw.indices, dtype=np.int64).ravel()
+        w = np.asarray(sw.weights, dtype=np.float64).ravel()
+        if len(idx) != len(w):
+            build.warn(f"{label}: SkinWeights '{sw.bone}' has {len(idx)} indices but {len(w)} weights; "
+                       "the extra entries are ignored")
+            m = min(len(idx), len(w))
+            idx, w = idx[:m], w[:m]
+        ok = (idx >= 0) & (idx < n)
+        if not ok.all():
+            build.warn(f"{label}: SkinWeights '{sw.bone}' uses {int((~ok).sum())} vertex indices outside "
+                       f"0..{n - 1}; those weights are dropped")
+            idx, w = idx[ok], w[ok]
+        out.append((sw.bone, idx, w))
+    return out
+
+
+def _add_vertex_groups(build: ImportBuild, ob: bpy.types.Object, mesh: Mesh,
+                       names: dict[str, str], label: str) -> None:
+    """One vertex group per SkinWeights, named like its bone, filled with the file's weights."""
+    vmap = build.vertex_maps.get(id(mesh)) if hasattr(build, "vertex_maps") else None
+    for bone, idx, w in _valid_weights(build, mesh, label):
+        name = names.get(bone, bone)
+        vg = ob.vertex_groups.get(name) or ob.vertex_groups.new(name=name)
+        target = idx if vmap is None else np.asarray(vmap, dtype=np.int64)[idx]
+        fill_vertex_group(vg, target, w)
+
+
+# --- the armature ----------------------------------------------------------------------------
+
+
+def _mesh_frames(build: ImportBuild, plan: SkeletonPlan) -> list[tuple[Mesh, bpy.types.Object, Frame | None]]:
+    wanted = {id(m) for m in plan.meshes}
+    return [(m, ob, fr) for (m, ob, fr) in build.mesh_objects if id(m) in wanted]
+
+
+def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
+               mesh_k: dict[int, np.ndarray]) -> list[np.ndarray]:
+    """The bind matrix of every bone in armature space (may carry scale)."""
+    offsets: dict[str, np.ndarray] = {}
+    for mesh in plan.meshes:
+        k = mesh_k.get(id(mesh))
+        if k is None:
+            continue
+        for sw in mesh.skin_weights:
+            if sw.bone not in offsets:
+                off = build.blender_matrix(np.asarray(sw.offset, dtype=np.float64))
+                offsets[sw.bone] = k @ np.linalg.inv(off)
+    raws: list[np.ndarray] = []
+    for frame, par in zip(plan.bones, plan.parents, strict=True):
+        if frame.name in offsets:
+            raws.append(offsets[frame.name])
+            continue
+        local = build.blender_matrix(np.eye(4) if frame.matrix is None else frame.matrix)
+        if par >= 0:
+            raws.append(raws[par] @ local)
+        else:
+            raws.append(np.linalg.inv(arm_world) @ build.blender_matrix(build.file_world_matrix(frame)))
+    return raws
+
+
+def _bone_rests(raws: list[np.ndarray], parents: list[int],
+                child_axes: bool) -> tuple[list[np.ndarray], list[float]]:
+    """Orthonormal rest matrices and bone lengths."""
+    heads = np.array([r[:3, 3] for r in raws])
+    size = float(np.linalg.norm(heads.max(axis=0) - heads.min(axis=0))) if len(heads) > 1 else 0.0
+    if size <= 0:
+        size = 1.0
+    default_len = 0.05 * size
+    children: dict[int, list[int]] = {}
+    for i, p in enumerate(parents):
+        children.setdefault(p, []).append(i)
+    rests, lengths = [], []
+    for i, raw in enumerate(raws):
+        rest = orthonormalize(raw)
+        kids = children.get(i, [])
+        length = default_len
+        if len(kids) == 1:
+            d = float(np.linalg.norm(heads[kids[0]] - heads[i]))
+            if d > 1e-4 * size:
+                length = d
+                if child_axes:
+                    rest = align_y(rest, heads[kids[0]])
+        rests.append(rest)
+        lengths.append(length)
+    return rests, lengths
+
+
+def _unique_names(plan: SkeletonPlan) -> list[str]:
+    return [(f.name or "Bone")[:63] for f in plan.bones]
+
+
+class _EditModeGuard:
+    """Enter edit mode on one armature and restore the user's mode, active object and selection."""
+
+    def __init__(self, context, arm_ob: bpy.types.Object) -> None:
+        self.context = context
+        self.arm_ob = arm_ob
+
+    def __enter__(self):
+        vl = self.context.view_layer
+        self.prev_active = vl.objects.active
+        self.prev_mode = self.context.mode
+        if self.context.mode != "OBJECT" and self.prev_active is not None:
+            bpy.ops.object.mode_set(mode="OBJECT")
+        # Only this armature may enter edit mode, so deselect the others for the moment.
+        self.prev_selected = [ob for ob in vl.objects if ob.select_get()]
+        for ob in self.prev_selected:
+            ob.select_set(False)
+        vl.objects.active = self.arm_ob
+        self.arm_ob.select_set(True)
+        bpy.ops.object.mode_set(mode="EDIT")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        vl = self.context.view_layer
+        if self.context.mode != "OBJECT":
+            bpy.ops.object.mode_set(mode="OBJECT")
+        self.arm_ob.select_set(False)
+        for ob in self.prev_selected:
+            if ob.name in vl.objects:
+                ob.select_set(True)
+        vl.objects.active = self.prev_active
+        edit_modes = {"EDIT_MESH": "EDIT", "EDIT_ARMATURE": "EDIT", "POSE": "POSE", "SCULPT": "SCULPT",
+                      "PAINT_WEIGHT": "WEIGHT_PAINT", "PAINT_VERTEX": "VERTEX_PAINT",
+                      "PAINT_TEXTURE": "TEXTURE_PAINT"}
+        mode = edit_modes.get(self.prev_mode)
+        if mode and self.prev_active is not None:
+            # The user's object may not take that mode back; then it stays in object mode.
+            with contextlib.suppress(RuntimeError):
+                bpy.ops.object.mode_set(mode=mode)
+
+
+def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
+    opts = build.options
+    arm_world = build.blender_matrix(build.file_world_matrix(plan.root_parent))
+    inv_arm = np.linalg.inv(arm_world)
+    entries = _mesh_frames(build, plan)
+    mesh_k: dict[int, np.ndarray] = {}
+    for mesh, _ob, frame in entries:
+        mesh_k.setdefault(id(mesh), inv_arm @ build.blender_matrix(build.file_world_matrix(frame)))
+    for mesh in plan.meshes:  # a mesh without an object (should not happen): at its file place
+        mesh_k.setdefault(id(mesh), inv_arm.copy())
+
+    raws = _raw_rests(build, plan, arm_world, mesh_k)
+    rests, lengths = _bone_rests(raws, plan.parents, opts.bone_axes != "FILE")
+
+    arm = build.track(bpy.data.armatures.new(plan.name))
+    arm_ob = build.track(bpy.data.objects.new(plan.name, arm))
+    build.collection.objects.link(arm_ob)
+    if hasattr(build, "objects"):
+        build.objects.append(arm_ob)
+    parent_ob = build.frame_objects.get(id(plan.root_parent)) if plan.root_parent is not None else None
+    if parent_ob is not None:
+        arm_ob.parent = parent_ob
+        # The parent object's world is the parent frame's world (the hierarchy pass makes it so),
+        # so the armature follows that frame, animated or not.
+        arm_ob.matrix_parent_inverse = Matrix.Identity(4)
+        arm_ob.matrix_basis = Matrix.Identity(4)
+    else:
+        arm_ob.matrix_basis = Matrix(arm_world.tolist())
+
+    names_wanted = _unique_names(plan)
+    with _EditModeGuard(build.context, arm_ob):
+        ebs = []
+        for i, name in enumerate(names_wanted):
+            eb = arm.edit_bones.new(name)
+            eb.head = (0.0, 0.0, 0.0)
+            eb.tail = (0.0, lengths[i], 0.0)
+            eb.matrix = Matrix(rests[i].tolist())
+            eb.use_connect = False  # connected bones ignore location keys
+            if plan.parents[i] >= 0:
+                eb.parent = ebs[plan.parents[i]]
+            ebs.append(eb)
+        actual_names = [eb.name for eb in ebs]
+
+    result = ArmatureResult(object=arm_ob)
+    names_by_bone: dict[str, str] = {}
+    for i, frame in enumerate(plan.bones):
+        name = actual_names[i]
+        result.bone_names[id(frame)] = name
+        if frame.name is not None:
+            names_by_bone.setdefault(frame.name, name)
+        if name != frame.name:
+            build.warn(f"bone '{frame.name}' is named '{name}' in Blender (names must be unique and short)")
+
+    # Pose factors from the rests Blender really stores.
+    stored = [np.array(arm.bones[n].matrix_local) for n in actual_names]
+    for i, frame in enumerate(plan.bones):
+        par = plan.parents[i]
+        raw_parent = raws[par] if par >= 0 else np.eye(4)
+        left = np.linalg.inv(stored[i]) @ raw_parent
+        right = np.linalg.inv(raws[i]) @ stored[i]
+        result.basis_factors[id(frame)] = (left, right)
+        local = build.blender_matrix(np.eye(4) if frame.matrix is None else frame.matrix)
+        arm_ob.pose.bones[actual_names[i]].matrix_basis = Matrix((left @ local @ right).tolist())
+
+    # Meshes: parent to the armature (K keeps them in place), vertex groups, modifier.
+    for plan_missing in plan.missing:
+        build.warn(f"SkinWeights name bone '{plan_missing}', but no frame has that name; its weights are "
+                   "kept in a vertex group that deforms nothing")
+    seen: set[int] = set()
+    for mesh, ob, _frame in entries:
+        label = f"mesh '{mesh.name or ob.name}'"
+        for msg in skin_header_warnings(mesh, len(mesh.positions), label):
+            build.warn(msg)
+        result.skinned_objects.append(ob)
+        ob.parent = arm_ob
+        ob.parent_type = "OBJECT"
+        ob.matrix_parent_inverse = Matrix(mesh_k[id(mesh)].tolist())
+        ob.matrix_basis = Matrix.Identity(4)
+        if id(ob.data) in seen:
+            build.warn(f"{label} is instanced in several frames; only its first copy is skinned")
+            continue
+        seen.add(id(ob.data))
+        _add_vertex_groups(build, ob, mesh, names_by_bone, label)
+        mod = ob.modifiers.new("Armature", "ARMATURE")
+        mod.object = arm_ob
+    return result
+
+
+def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
+    """Objects whose parent frame became a bone follow that bone, keeping their world matrix."""
+    owner: dict[int, ArmatureResult] = {fid: r for r in results for fid in r.bone_names}
+    # Skinned meshes whose frame hangs below a bone already follow the armature (D3DX ignores a
+    # skinned mesh's frame), so they are not parented to that bone as well.
+    skinned = {id(ob) for r in results for ob in r.skinned_objects}
+    pending = [(ob, fr) for ob, fr in getattr(build, "pending_bone_parents", [])
+               if id(fr) in owner and id(ob) not in skinned]
+    if not pending:
+        return
+    build.context.view_layer.update()
+    worlds = [np.array(ob.matrix_world) for ob, _ in pending]
+    for (ob, frame), world in zip(pending, worlds, strict=True):
+        res = owner[id(frame)]
+        name = res.bone_names[id(frame)]
+        _left, right = res.basis_factors[id(frame)]
+        # A BONE parent is the pose matrix moved to the tail; the file's parent frame is
+        # cv(WorldRel) = Pose · right⁻¹, so the parent inverse undoes both.
+        tail = np.eye(4)
+        tail[1, 3] = res.object.data.bones[name].length
+        ob.parent = res.object
+        ob.parent_type = "BONE"
+        ob.parent_bone = name
+        ob.matrix_parent_inverse = Matrix((np.linalg.inv(tail) @ np.linalg.inv(right)).tolist())
+        # At the file's pose the bone frame's world is cv(file world): the basis is the rest.
+        frame_world = build.blender_matrix(build.file_world_matrix(frame))
+        ob.matrix_basis = Matrix((np.linalg.inv(frame_world) @ world).tolist())
+
+
+def build_armatures(build: ImportBuild, plans: list[SkeletonPlan]) -> list[ArmatureResult]:
+    """Create one armature per skeleton plan, weight and parent its meshes; store results on build."""
+    results: list[ArmatureResult] = []
+    if not build.options.import_skin:
+        return results
+    for plan in plans:
+        if not plan.bones:
+            for name in plan.missing:
+                build.warn(f"SkinWeights name bone '{name}', but no frame has that name; its weights are "
+                           "kept in a vertex group that deforms nothing")
+            for mesh, ob, _frame in _mesh_frames(build, plan):
+                _add_vertex_groups(build, ob, mesh, {}, f"mesh '{mesh.name or ob.name}'")
+            continue
+        results.append(_build_one(build, plan))
+    _parent_to_bones(build, results)
+    build.armatures = results
+    return results
