@@ -117,6 +117,8 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
 def reversed_corner_order(sizes: np.ndarray) -> np.ndarray:
     """Permutation that reverses the corners of every polygon in a flat corner array."""
     sizes = np.asarray(sizes, dtype=np.int64)
+    if len(sizes) and (sizes == 3).all():  # the common all-triangle case, without the ragged maths
+        return np.arange(3 * len(sizes), dtype=np.int64).reshape(-1, 3)[:, ::-1].ravel()
     starts = np.zeros(len(sizes), dtype=np.int64)
     if len(sizes) > 1:
         np.cumsum(sizes[:-1], out=starts[1:])
@@ -125,16 +127,41 @@ def reversed_corner_order(sizes: np.ndarray) -> np.ndarray:
     return starts[fid] + (sizes[fid] - 1 - pos)
 
 
-def _corner_keys(a: CornerArrays) -> np.ndarray:
-    """(C, k) int32 key of every Blender corner: equal rows may share one file vertex."""
-    cols = [a.corner_vert.reshape(-1, 1)]
+def _corner_columns(a: CornerArrays) -> list[np.ndarray]:
+    """The per-corner attributes that must agree for two corners to share a file vertex."""
+    cols = []
     if a.normals is not None:
-        cols.append(np.round(a.normals / _NORMAL_STEP).astype(np.int32))
-    for _, uv in a.uv_layers:
-        cols.append(np.ascontiguousarray(uv, dtype=np.float32).view(np.int32))
+        cols.append(a.normals)
+    cols.extend(uv for _, uv in a.uv_layers)
     if a.colors is not None and a.colors_per_corner:
-        cols.append(np.ascontiguousarray(a.colors, dtype=np.float32).view(np.int32))
-    return np.ascontiguousarray(np.hstack(cols)) if len(cols) > 1 else cols[0]
+        cols.append(a.colors)
+    return cols
+
+
+def _differs_from(col: np.ndarray, repc: np.ndarray, tolerance: float) -> np.ndarray:
+    """Corners whose value differs from their vertex's representative corner."""
+    col = np.ascontiguousarray(col, dtype=np.float32)
+    # Whole rows compared as raw bytes: one comparison per corner, and np.take gathers
+    # faster than fancy indexing.
+    rows = col.view(np.dtype((np.void, col.itemsize * col.shape[1]))).ravel()
+    diff = rows != np.take(rows, repc)
+    if tolerance > 0 and diff.any():
+        # Smooth normals are bit-identical; the tolerance only looks at the few that are not.
+        idx = np.flatnonzero(diff)
+        diff[idx] = np.abs(col[idx] - col[repc[idx]]).max(axis=1) > tolerance
+    return diff
+
+
+def _subset_keys(a: CornerArrays, corners: np.ndarray) -> np.ndarray:
+    """(n, k) int32 keys of some corners: vertex, quantized normal, UV and colour bits."""
+    keys = [a.corner_vert[corners].astype(np.int32).reshape(-1, 1)]
+    if a.normals is not None:
+        keys.append(np.round(a.normals[corners] / _NORMAL_STEP).astype(np.int32))
+    for _, uv in a.uv_layers:
+        keys.append(np.ascontiguousarray(uv[corners], dtype=np.float32).view(np.int32))
+    if a.colors is not None and a.colors_per_corner:
+        keys.append(np.ascontiguousarray(a.colors[corners], dtype=np.float32).view(np.int32))
+    return np.ascontiguousarray(np.hstack(keys))
 
 
 def split_vertices(a: CornerArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -143,65 +170,68 @@ def split_vertices(a: CornerArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     n_verts = len(a.positions)
     n_corners = len(a.corner_vert)
     cv = a.corner_vert.astype(np.int64)
-    # Only corners that output faces use count: loose corners never happen in Blender, but
-    # triangulated faces reuse corners, which is fine.
-    rep = np.full(n_verts, -1, dtype=np.int64)
-    # Reversed assignment: with repeated indices the last write wins, i.e. the first corner.
-    rep[cv[::-1]] = np.arange(n_corners - 1, -1, -1, dtype=np.int64)
-    if n_corners == 0:
-        return cv, np.arange(n_verts, dtype=np.int64), rep
-    keys = _corner_keys(a)
-    if keys.ndim == 1:
-        return cv, np.arange(n_verts, dtype=np.int64), rep
-    differs = np.any(keys != keys[rep[cv]], axis=1)
-    corner_file_vertex = cv.copy()
     origin = np.arange(n_verts, dtype=np.int64)
-    source = rep
-    if differs.any():
-        diff_idx = np.flatnonzero(differs)
-        sub = np.ascontiguousarray(keys[diff_idx])
-        rows = sub.view(np.dtype((np.void, sub.dtype.itemsize * sub.shape[1]))).ravel()
-        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-        # np.unique orders by bytes; renumber the copies by first use so the file reads in order.
-        order = np.argsort(first, kind="stable")
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        corner_file_vertex[diff_idx] = n_verts + rank[inverse.reshape(-1)]
-        extra_src = diff_idx[first[order]]
-        origin = np.concatenate([origin, cv[extra_src]])
-        source = np.concatenate([rep, extra_src])
-    return corner_file_vertex, origin, source
+    # Any corner of a vertex can represent it: whichever write wins for a repeated index.
+    rep = np.full(n_verts, -1, dtype=np.int64)
+    rep[cv] = np.arange(n_corners, dtype=np.int64)
+    cols = _corner_columns(a)
+    if n_corners == 0 or not cols:
+        return cv, origin, rep
+    repc = rep[cv]
+    differs = np.zeros(n_corners, dtype=bool)
+    for k, col in enumerate(cols):
+        differs |= _differs_from(col, repc, _NORMAL_STEP if k == 0 and a.normals is not None else 0.0)
+    if not differs.any():
+        return cv, origin, rep
+    diff_idx = np.flatnonzero(differs)
+    sub = _subset_keys(a, diff_idx)
+    rows = sub.view(np.dtype((np.void, sub.dtype.itemsize * sub.shape[1]))).ravel()
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    # np.unique orders by bytes; renumber the copies by first use so the file reads in order.
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    corner_file_vertex = cv.copy()
+    corner_file_vertex[diff_idx] = n_verts + rank[inverse.reshape(-1)]
+    extra_src = diff_idx[first[order]]
+    return (corner_file_vertex, np.concatenate([origin, cv[extra_src]]),
+            np.concatenate([rep, extra_src]))
 
 
 def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Mesh:
     """The file mesh of ``a``: ``points`` is the 3x3 Blender->file matrix for positions
-    (scale included); normals use its normalized rows; ``flip`` reverses the winding."""
+    (a uniform scale times a rotation or mirror); ``flip`` reverses the winding."""
     corner_fv, origin, source = split_vertices(a)
     used = source >= 0
-    src = np.where(used, source, 0)
+    all_used = bool(used.all())
+    src = source if all_used else np.where(used, source, 0)
 
-    positions = a.positions.astype(np.float64)[origin] @ np.asarray(points, dtype=np.float64).T
+    # float32 all through: Blender's data is float32, so float64 would add bytes, not precision.
+    pts = np.asarray(points, dtype=np.float32)
+    positions = np.take(a.positions, origin, axis=0) @ pts.T
     face_corners = a.face_corners
     if flip and len(a.face_sizes):
         face_corners = face_corners[reversed_corner_order(a.face_sizes)]
-    faces = FaceList(a.face_sizes.astype(np.int64), corner_fv[face_corners])
+    faces = FaceList(a.face_sizes, np.take(corner_fv, face_corners))
     mesh = Mesh(name=name, positions=positions, faces=faces)
 
     if a.normals is not None:
-        n = a.normals.astype(np.float64)[src] if len(a.normals) else np.zeros((len(origin), 3))
-        if a.vertex_normals is not None and not used.all():
+        n = np.take(a.normals, src, axis=0) if len(a.normals) else np.zeros((len(origin), 3), np.float32)
+        if a.vertex_normals is not None and not all_used:
             n[~used] = a.vertex_normals[origin[~used]]
-        # Directions: the inverse transpose of `points`, then unit length again.
-        dirs = np.linalg.inv(np.asarray(points, dtype=np.float64)).T
-        n = n @ dirs.T
-        length = np.linalg.norm(n, axis=1, keepdims=True)
-        n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
-        mesh.normals = MeshNormals(n, FaceList(faces.sizes.copy(), faces.indices.copy()))
+        # `points` is a uniform scale times a rotation/mirror: without the scale it is its own
+        # inverse transpose, so unit normals stay unit.
+        p64 = np.asarray(points, dtype=np.float64)
+        rot = p64 / np.cbrt(abs(np.linalg.det(p64)))
+        n = n @ rot.T.astype(np.float32)
+        # The normal face list is the position face list: one normal per file vertex.
+        mesh.normals = MeshNormals(n, faces)
 
     uv_sets = []
     for _, uv in a.uv_layers:
-        u = uv.astype(np.float64)[src] if len(uv) else np.zeros((len(origin), 2))
-        u[~used] = 0.0
+        u = np.take(uv, src, axis=0) if len(uv) else np.zeros((len(origin), 2), np.float32)
+        if not all_used:
+            u[~used] = 0.0
         u[:, 1] = 1.0 - u[:, 1]  # Blender's v grows upwards, the file's downwards
         uv_sets.append(u)
     if uv_sets:
@@ -211,10 +241,11 @@ def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Me
 
     if a.colors is not None:
         if a.colors_per_corner:
-            col = a.colors.astype(np.float64)[src]
-            col[~used] = 1.0
+            col = np.take(a.colors, src, axis=0)
+            if not all_used:
+                col[~used] = 1.0
         else:
-            col = a.colors.astype(np.float64)[origin]
+            col = np.take(a.colors, origin, axis=0)
         mesh.vertex_colors = VertexColors(np.arange(len(col), dtype=np.int64), np.clip(col, 0.0, 1.0))
 
     if len(origin) > len(a.positions):
