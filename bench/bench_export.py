@@ -52,6 +52,8 @@ def build_grid(triangles: int) -> bpy.types.Object:
     uv = ((co[:, :2] + 1.0) * 0.5)[tris.ravel()]
     me.uv_layers.new(name="UVMap").data.foreach_set("uv", uv.ravel())
     me.materials.append(bpy.data.materials.new("GridMat"))
+    # Compute the corner normals once now, so no exporter pays Blender's lazy normal cache.
+    me.corner_normals.foreach_get("vector", np.empty(3 * tris.size, np.float32))
     ob = bpy.data.objects.new("Grid", me)
     bpy.context.scene.collection.objects.link(ob)
     bpy.context.view_layer.update()
