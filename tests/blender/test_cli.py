@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import bpy
@@ -106,14 +108,28 @@ def test_x_to_blend_and_a_failure_does_not_stop_the_batch(addon, import_file, sa
 
 
 @pytest.mark.needs_importer
-def test_x_to_glb_resets_the_scene_between_files(addon, import_file, sample_copy, xdir):
+def test_x_to_obj_resets_the_scene_between_files(addon, import_file, sample_copy, xdir):
     second = xdir / "again.x"
     shutil.copy(sample_copy, second)
-    assert addon.cli.main([str(sample_copy), str(second), "--to", ".glb", "--out-dir", str(xdir / "o")]) == 0
-    for name in ("sample.glb", "again.glb"):
-        assert (xdir / "o" / name).read_bytes()[:4] == b"glTF"
+    assert addon.cli.main([str(sample_copy), str(second), "--to", ".obj", "--out-dir", str(xdir / "o")]) == 0
+    for name in ("sample.obj", "again.obj"):
+        assert "usemtl Checker" in (xdir / "o" / name).read_text()
     # The last file's scene is what is left: one import, not two.
     assert len([o for o in bpy.context.scene.objects if o.type == 'MESH']) == 1
+
+
+@pytest.mark.needs_importer
+def test_script_converts_x_to_glb(repo_root, import_file, sample_copy, xdir):
+    """scripts/x_convert.py in its own process (bpy 4.2 crashes at exit after a glTF export otherwise)."""
+    proc = subprocess.run([sys.executable, str(repo_root / "scripts" / "x_convert.py"), str(sample_copy),
+                           "--to", ".glb", "--out-dir", str(xdir / "o")],
+                          capture_output=True, text=True, check=False, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    dst = xdir / "o" / "sample.glb"
+    assert f"ok {sample_copy} -> {dst}" in proc.stdout.splitlines()
+    data = dst.read_bytes()
+    assert data[:4] == b"glTF"
+    assert b"CubeMesh" in data
 
 
 @pytest.mark.needs_importer
