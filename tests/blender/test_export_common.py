@@ -140,7 +140,10 @@ def world_corners(ob: bpy.types.Object, uv: bool = True, colors: bool = True,
     finally:
         if depsgraph is not None:
             ob_eval.to_mesh_clear()
-    return rows[np.lexsort(np.round(rows, 4).T[::-1])]
+    # Sort by position, then UVs/colours, normals last: 4.2 stores custom normals compressed,
+    # so their noise (~1e-4) must not decide the order.
+    key = np.round(np.hstack([rows[:, :3], rows[:, 6:], rows[:, 3:6]]), 4)
+    return rows[np.lexsort(key.T[::-1])]
 
 
 def face_sizes(me: bpy.types.Mesh) -> list[int]:
