@@ -57,7 +57,7 @@ def _require(addon, module: str, attr: str, source: str):
         pytest.xfail(f"{source} is not written yet")
     mod = importlib.import_module(f"{addon.__name__}.{module}")
     if not hasattr(mod, attr):
-        pytest.xfail(f"{module}.{attr} is not written yet")
+        pytest.fail(f"{source} exists but {module}.{attr} does not", pytrace=False)
     return getattr(mod, attr)
 
 
