@@ -246,6 +246,9 @@ def _frames_by_name(build: ImportBuild) -> dict[str, Frame]:
 def _fill_fcurve(fcurves, group_kw: str, path: str, index: int, group: str, frames: np.ndarray,
                  values: np.ndarray, bezier: bool, cyclic: bool) -> None:
     fc = fcurves.new(path, index=index, **{group_kw: group})
+    if len(values) > 1 and np.ptp(values) <= 1e-7 * max(1.0, float(np.abs(values).max())):
+        # A channel that never changes (most scales, many locations) needs one key, not hundreds.
+        frames, values = frames[:1], values[:1]
     n = len(frames)
     co = np.empty(2 * n, dtype=np.float32)
     co[0::2] = frames

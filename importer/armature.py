@@ -88,6 +88,14 @@ def align_y(rest: np.ndarray, target: np.ndarray) -> np.ndarray:
     return out
 
 
+def _popcount(x: np.ndarray) -> np.ndarray:
+    """Set bits of every uint64 (the SWAR bit count, a few array passes)."""
+    x = x - ((x >> np.uint64(1)) & np.uint64(0x5555555555555555))
+    x = (x & np.uint64(0x3333333333333333)) + ((x >> np.uint64(2)) & np.uint64(0x3333333333333333))
+    x = (x + (x >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    return ((x * np.uint64(0x0101010101010101)) >> np.uint64(56)).astype(np.int64)
+
+
 def skin_header_warnings(mesh: Mesh, n_vertices: int, label: str) -> list[str]:
     """Compare XSkinMeshHeader with what the SkinWeights really hold."""
     header = mesh.skin_header
@@ -97,31 +105,40 @@ def skin_header_warnings(mesh: Mesh, n_vertices: int, label: str) -> list[str]:
     if header.n_bones != len(mesh.skin_weights):
         out.append(f"{label}: XSkinMeshHeader says {header.n_bones} bones, "
                    f"the mesh has {len(mesh.skin_weights)} SkinWeights")
-    counts = np.zeros(n_vertices, dtype=np.int64)
+    if not n_vertices or not mesh.skin_weights:
+        return out
+    faces = mesh.faces
+    corners = np.asarray(faces.indices, dtype=np.int64)
+    ok = (corners >= 0) & (corners < n_vertices)
+    starts = faces.starts
+    per_vertex = np.zeros(n_vertices, dtype=np.int64)
     for sw in mesh.skin_weights:
         idx = np.asarray(sw.indices, dtype=np.int64)
-        idx = idx[(idx >= 0) & (idx < n_vertices)]
-        counts += np.bincount(np.unique(idx), minlength=n_vertices)[:n_vertices]
-    per_vertex = int(counts.max()) if n_vertices else 0
-    if per_vertex > header.max_weights_per_vertex:
-        out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_vertex} weights per "
-                   f"vertex, a vertex has {per_vertex}")
-    faces = mesh.faces
-    if len(faces) and mesh.skin_weights:
-        fid = np.repeat(np.arange(len(faces)), faces.sizes)
-        corners = np.asarray(faces.indices, dtype=np.int64)
-        ok = (corners >= 0) & (corners < n_vertices)
-        fid, corners = fid[ok], corners[ok]
-        per_face = np.zeros(len(faces), dtype=np.int64)
-        for sw in mesh.skin_weights:
-            mask = np.zeros(n_vertices, dtype=bool)
+        per_vertex[np.unique(idx[(idx >= 0) & (idx < n_vertices)])] += 1
+    worst_vertex = int(per_vertex.max())
+    # No face can touch more bones than its corners carry: skip the exact count when that is enough.
+    need_faces = len(faces) and len(corners) and \
+        int(faces.sizes.max()) * worst_vertex > header.max_weights_per_face
+    per_face = np.zeros(len(faces), dtype=np.int64)
+    # Bones as bits, 64 at a time: a face's bones are the OR of its corners' bits.
+    for first in range(0, len(mesh.skin_weights) if need_faces else 0, 64):
+        bits = np.zeros(n_vertices, dtype=np.uint64)
+        for b, sw in enumerate(mesh.skin_weights[first:first + 64]):
             idx = np.asarray(sw.indices, dtype=np.int64)
-            mask[idx[(idx >= 0) & (idx < n_vertices)]] = True
-            per_face += np.bincount(fid[mask[corners]], minlength=len(faces)).astype(bool)
-        worst = int(per_face.max())
-        if worst > header.max_weights_per_face:
-            out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_face} bones per "
-                       f"face, a face has {worst}")
+            idx = idx[(idx >= 0) & (idx < n_vertices)]
+            bits[idx] |= np.uint64(1) << np.uint64(b)
+        corner_bits = np.where(ok, bits[np.where(ok, corners, 0)], np.uint64(0))
+        nonempty = faces.sizes > 0
+        face_bits = np.zeros(len(faces), dtype=np.uint64)
+        face_bits[nonempty] = np.bitwise_or.reduceat(corner_bits, starts[nonempty])
+        per_face += _popcount(face_bits)
+    if worst_vertex > header.max_weights_per_vertex:
+        out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_vertex} weights per "
+                   f"vertex, a vertex has {worst_vertex}")
+    worst_face = int(per_face.max()) if len(per_face) else 0
+    if worst_face > header.max_weights_per_face:
+        out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_face} bones per "
+                   f"face, a face has {worst_face}")
     return out
 
 
@@ -162,15 +179,58 @@ def _valid_weights(build: ImportBuild, mesh: Mesh, label: str) -> list[tuple[str
     return out
 
 
+# Measured on 500k vertices x 4 weights (bpy 5.0.1 / 4.2.23): one VertexGroup.add costs about
+# 1.6 us, the bmesh deform layer about 0.25 us per weight plus the mesh round trip. So few
+# distinct weights go through add(), many (arbitrary floats) through bmesh.
+_ADD_COST, _BMESH_WEIGHT_COST, _BMESH_ELEMENT_COST = 1.6e-6, 0.25e-6, 0.3e-6
+
+
+def fill_with_bmesh(me: bpy.types.Mesh, groups: list[tuple[int, np.ndarray, np.ndarray]]) -> None:
+    """Write (group index, vertex indices, weights) through bmesh's deform layer, sorted by vertex."""
+    import bmesh
+
+    vid = np.concatenate([g[1] for g in groups]).astype(np.int64)
+    gid = np.concatenate([np.full(len(g[1]), g[0], dtype=np.int64) for g in groups])
+    wv = np.concatenate([g[2] for g in groups]).astype(np.float32)
+    order = np.argsort(vid, kind="stable")
+    bm = bmesh.new()
+    try:
+        bm.from_mesh(me)
+        layer = bm.verts.layers.deform.verify()
+        bm.verts.ensure_lookup_table()
+        verts = bm.verts
+        prev, dvert = -1, None
+        # The one per-weight Python loop of the importer, taken only when it is the faster way.
+        for i, g, w in zip(vid[order].tolist(), gid[order].tolist(), wv[order].tolist(), strict=True):
+            if i != prev:
+                dvert, prev = verts[i][layer], i
+            dvert[g] = w
+        bm.to_mesh(me)
+    finally:
+        bm.free()
+
+
 def _add_vertex_groups(build: ImportBuild, ob: bpy.types.Object, mesh: Mesh,
                        names: dict[str, str], label: str) -> None:
     """One vertex group per SkinWeights, named like its bone, filled with the file's weights."""
     vmap = build.vertex_maps.get(id(mesh)) if hasattr(build, "vertex_maps") else None
+    groups: list[tuple[int, np.ndarray, np.ndarray]] = []
     for bone, idx, w in _valid_weights(build, mesh, label):
         name = names.get(bone, bone)
         vg = ob.vertex_groups.get(name) or ob.vertex_groups.new(name=name)
         target = idx if vmap is None else np.asarray(vmap, dtype=np.int64)[idx]
-        fill_vertex_group(vg, target, w)
+        groups.append((vg.index, target, np.asarray(w, dtype=np.float32)))
+    total = sum(len(g[1]) for g in groups)
+    if total == 0:
+        return
+    distinct = sum(len(np.unique(g[2])) for g in groups)
+    me = ob.data
+    bmesh_cost = total * _BMESH_WEIGHT_COST + (len(me.vertices) + len(me.loops)) * _BMESH_ELEMENT_COST
+    if distinct * _ADD_COST > bmesh_cost:
+        fill_with_bmesh(me, groups)
+        return
+    for index, target, w in groups:
+        fill_vertex_group(ob.vertex_groups[index], target, w)
 
 
 # --- the armature ----------------------------------------------------------------------------
