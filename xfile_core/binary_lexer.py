@@ -42,6 +42,63 @@ class BinaryLexer:
         if pos + size > len(self.data):
             raise self.error(f"{what} truncated: needs {size} bytes, {len(self.data) - pos} remain", pos)
 
+    def _list_header(self, pos: int) -> tuple[int, int, int] | None:
+        """(code, count, byte size) of the integer or float list token at ``pos``, or None."""
+        data = self.data
+        if pos + 6 > len(data):
+            return None
+        code, count = struct.unpack_from("<HI", data, pos)
+        if code == 6:
+            size = 6 + 4 * count
+        elif code == 7:
+            size = 6 + self.float_dtype.itemsize * count
+        else:
+            return None
+        return (code, count, size) if pos + size <= len(data) else None
+
+    def number_run(self) -> list[np.ndarray]:
+        """Every integer/float list token from here on, as arrays, without the tokens one by one.
+
+        Writers alternate integer and float lists per struct (AnimationKey's TimedFloatKeys:
+        ``ILIST[2] FLIST[4]`` per key), so a repeating pair is cut out with one structured view.
+        """
+        out: list[np.ndarray] = []
+        while True:
+            first = self._list_header(self.pos)
+            if first is None:
+                return out
+            second = self._list_header(self.pos + first[2])
+            if second is not None:
+                repeated = self._repeated_pair(first, second)
+                if repeated is not None:
+                    out.append(repeated)
+                    continue
+            out.append(self.next()[1])
+
+    def _repeated_pair(self, first: tuple[int, int, int], second: tuple[int, int, int]) -> np.ndarray | None:
+        def fields(tag: str, code: int, count: int) -> list[tuple]:
+            dtype = np.dtype("<u4") if code == 6 else self.float_dtype
+            return [(f"c{tag}", "<u2"), (f"n{tag}", "<u4"), (f"v{tag}", dtype, (count,))]
+
+        pair = np.dtype(fields("a", first[0], first[1]) + fields("b", second[0], second[1]))
+        if pair.itemsize != first[2] + second[2]:
+            return None
+        available = (len(self.data) - self.pos) // pair.itemsize
+        if available < 8:
+            return None
+        view = np.frombuffer(self.data, pair, available, self.pos)
+        same = ((view["ca"] == first[0]) & (view["na"] == first[1])
+                & (view["cb"] == second[0]) & (view["nb"] == second[1]))
+        k = int(np.argmin(same)) if not same.all() else available
+        if k < 8:
+            return None
+        rows = view[:k]
+        self.pos += k * pair.itemsize
+        a, b = rows["va"].reshape(k, first[1]), rows["vb"].reshape(k, second[1])
+        if first[0] == 6 and second[0] == 6:
+            return np.concatenate([a.astype(np.int64), b.astype(np.int64)], axis=1).reshape(-1)
+        return np.concatenate([a.astype(np.float64), b.astype(np.float64)], axis=1).reshape(-1)
+
     def next(self) -> tuple:
         data, pos = self.data, self.pos
         if pos >= len(data):

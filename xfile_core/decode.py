@@ -56,11 +56,19 @@ def member(obj: DataObject, name: str):
 def faces_from_rows(rows: Rows) -> FaceList:
     """Count-prefixed MeshFace/Patch rows to a FaceList."""
     flat = np.asarray(rows.flat)
+    if flat.dtype == np.uint32:  # binary lists: 2**31 and above turn negative and fail the range check
+        flat = flat.view(np.int32)
+    elif flat.dtype.kind != "i":
+        flat = flat.astype(np.int64)
+    width = rows.width
+    if width:  # every face has the same size: no gather needed
+        table = flat.reshape(len(rows), width)
+        return FaceList(table[:, 0].copy(), table[:, 1:].reshape(-1))
     heads = rows.starts[:-1]
-    sizes = flat[heads].astype(np.int64) if len(heads) else np.zeros(0, np.int64)
+    sizes = flat[heads] if len(heads) else np.zeros(0, np.int64)
     keep = np.ones(len(flat), dtype=bool)
     keep[heads] = False
-    return FaceList(sizes, flat[keep].astype(np.int64))
+    return FaceList(sizes, flat[keep])
 
 
 def _table(value, width: int) -> np.ndarray:

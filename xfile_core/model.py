@@ -32,7 +32,10 @@ def _i64(shape: tuple[int, ...] = (0,)) -> np.ndarray:
 
 @dataclass
 class FaceList:
-    """Polygons as a ragged array: ``sizes[f]`` corners each, corners in ``indices``."""
+    """Polygons as a ragged array: ``sizes[f]`` corners each, corners in ``indices``.
+
+    Arrays are of an integer dtype (int32 or int64: the reader keeps what the file gives).
+    """
 
     sizes: np.ndarray = field(default_factory=_i64)
     indices: np.ndarray = field(default_factory=_i64)

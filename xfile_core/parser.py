@@ -48,6 +48,7 @@ class Parser:
         self.tok = lexer.next()
         self.buf: np.ndarray = np.zeros(0)
         self.bufpos = 0
+        self.segments: list[np.ndarray] = []
         self.buf_offset = 0
         self._layouts: dict[int, _Layout | None] = {}
         self.skipped: dict[str, tuple[int, int]] = {}  # undeclared template -> (first offset, count)
@@ -71,43 +72,59 @@ class Parser:
         return self.advance()
 
     # -- the number stream ----------------------------------------------------------------
+    # The numbers between two non-numeric tokens are kept as a list of segments (text runs,
+    # binary lists) and joined only where a single take spans segments.
     def _fill(self) -> None:
-        """Merge every following NUMBERS token (separators between them allowed) into the buffer."""
+        """Queue every following NUMBERS token (separators between them allowed)."""
         self.skip_separators()
-        parts = []
         self.buf_offset = self.tok[2]
+        run = getattr(self.lex, "number_run", None)
         while self.tok[0] == T.NUMBERS:
-            parts.append(self.tok[1])
+            if len(self.tok[1]):
+                self.segments.append(self.tok[1])
+            if run is not None:
+                self.segments.extend(run())
             self.tok = self.lex.next()
             self.skip_separators()
-        if not parts:
-            self.buf, self.bufpos = np.zeros(0), 0
-            return
-        if len(parts) == 1:
-            merged = parts[0]
-        elif all(p.dtype.kind in "iu" for p in parts):
-            merged = np.concatenate([p.astype(np.int64) for p in parts])
-        else:
-            merged = np.concatenate([p.astype(np.float64) for p in parts])
-        self.buf, self.bufpos = merged, 0
+        self._next_segment()
 
-    def remaining_numbers(self) -> np.ndarray:
+    def _next_segment(self) -> None:
+        self.buf = self.segments.pop(0) if self.segments else np.zeros(0)
+        self.bufpos = 0
+
+    def numbers_left(self) -> int:
+        return len(self.buf) - self.bufpos + sum(len(s) for s in self.segments)
+
+    def contiguous(self, n: int) -> np.ndarray:
+        """At least ``n`` upcoming numbers as one array when that many follow, else all that follow."""
         if self.bufpos >= len(self.buf):
-            self._fill()
+            if self.segments:
+                self._next_segment()
+            else:
+                self._fill()
+        if len(self.buf) - self.bufpos < n and self.segments:
+            parts = [self.buf[self.bufpos:]]
+            have = len(parts[0])
+            while self.segments and have < n:
+                seg = self.segments.pop(0)
+                parts.append(seg)
+                have += len(seg)
+            if all(p.dtype.kind in "iu" for p in parts):
+                self.buf = np.concatenate([p.astype(np.int64) for p in parts])
+            else:
+                self.buf = np.concatenate([p.astype(np.float64) for p in parts])
+            self.bufpos = 0
         return self.buf[self.bufpos:]
 
     def take(self, n: int, what: str) -> np.ndarray:
         """The next ``n`` numbers; a count larger than what follows is an error, not an allocation."""
-        avail = self.remaining_numbers()
+        avail = self.contiguous(n)
         if n > len(avail):
             if len(avail) == 0:
                 raise self.error(f"expected a number for {what}, found {T.describe(self.tok)}")
             raise self.error(f"expected {n} numbers for {what}, only {len(avail)} follow", self.buf_offset)
         self.bufpos += n
         return avail[:n]
-
-    def numbers_left(self) -> int:
-        return len(self.buf) - self.bufpos
 
     def take_string(self, what: str) -> str:
         if self.numbers_left():
@@ -249,17 +266,19 @@ class Parser:
             return Rows(template.name, np.zeros(0), np.zeros(1, dtype=np.int64))
         if layout.count_at is None:
             width = layout.prefix + layout.suffix
-            flat = self.take(n * width, what)
-            return Rows(template.name, flat, np.arange(n + 1, dtype=np.int64) * width)
-        avail = self.remaining_numbers()
+            return Rows.of_width(template.name, self.take(n * width, what), width)
+        avail = self.contiguous(layout.prefix)
         if len(avail) < layout.prefix:
             self.take(layout.prefix, what)  # raises with the right message
         first = avail[layout.count_at]
         width = layout.prefix + int(first) + layout.suffix
-        if first >= 0 and n * width <= len(avail):
-            counts = avail[layout.count_at:n * width:width]
-            if len(counts) == n and np.all(counts == first):
-                return Rows(template.name, self.take(n * width, what), np.arange(n + 1, dtype=np.int64) * width)
+        if first >= 0:
+            avail = self.contiguous(n * width)
+            if n * width <= len(avail):
+                counts = avail[layout.count_at:n * width:width]
+                if len(counts) == n and np.all(counts == first):
+                    return Rows.of_width(template.name, self.take(n * width, what), width)
+        avail = self.contiguous(self.numbers_left())
         starts = _scan_ragged(avail.tolist(), n, layout)
         if starts is None:
             raise self.error(f"the {n} elements of {what} run past the numbers that follow", self.buf_offset)

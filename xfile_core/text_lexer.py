@@ -23,10 +23,21 @@ _NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?:#(?:QNAN|SNA
 _RUN_END = re.compile(rb"[^0-9.eE+\-;, \t\r\n]")
 _MSVC_SPECIAL = re.compile(rb"[-+]?\d*\.?\d*#(?:QNAN|SNAN|IND|INF)\d*")
 _SPECIAL_TAIL = re.compile(rb"#(?:QNAN|SNAN|IND|INF)\d*")
+_RUN_BYTES = b"0123456789.eE+-;, \t\r\n"
 _SEPARATORS_TO_SPACE = bytes.maketrans(b";,", b"  ")
 _NAME_BYTES = frozenset(b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_")
 _KEYWORDS = {"WORD", "DWORD", "FLOAT", "DOUBLE", "CHAR", "UCHAR", "SWORD", "SDWORD", "VOID", "STRING",
              "UNICODE", "CSTRING", "BYTE", "ULONGLONG", "LPSTR"}
+
+
+def _fromstring(text: bytes, dtype) -> np.ndarray | None:
+    """numpy's C parser; None if any word is not a number of that type."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        try:
+            return np.fromstring(text, dtype=dtype, sep=" ")
+        except (DeprecationWarning, ValueError):
+            return None
 
 
 class TextLexer:
@@ -38,6 +49,7 @@ class TextLexer:
         self.pos = start
         self.base = base  # added to reported offsets (the header, for compressed text)
         self.special_numbers = 0  # count of 1.#QNAN0-style values read as 0
+        self.pending: list[tuple] = []  # a run's integer tail, returned as the next token
 
     def error(self, message: str, offset: int) -> XFileError:
         line, column = self.position(offset)
@@ -49,6 +61,8 @@ class TextLexer:
         return line, offset - line_start + 1
 
     def next(self) -> tuple:
+        if self.pending:
+            return self.pending.pop()
         data, pos = self.data, self.pos
         m = _SPACE.match(data, pos)
         if m:
@@ -94,8 +108,7 @@ class TextLexer:
     def _numbers(self, pos: int) -> tuple | None:
         """A NUMBERS token for the run of numbers starting at ``pos``, or None if it is a name."""
         data = self.data
-        m = _RUN_END.search(data, pos)
-        end = m.start() if m else len(data)
+        end = self._run_end(pos)
         while end < len(data) and data[end] == 0x23 and data[end - 1] == 0x2E:  # '1.#QNAN0', not a comment
             tail = _SPECIAL_TAIL.match(data, end)
             if not tail:
@@ -116,15 +129,46 @@ class TextLexer:
         self.pos = end
         return (T.NUMBERS, values, pos)
 
+    def _run_end(self, pos: int) -> int:
+        """Where the run of numbers from ``pos`` ends.
+
+        Runs end at a brace, a string, or a child object's name; memchr-speed finds plus a
+        check of the bytes in between avoid a regular-expression scan of the whole run.
+        """
+        data = self.data
+        limit = len(data)
+        for stop in (b"{", b"}", b'"'):
+            found = data.find(stop, pos, limit)
+            if found >= 0:
+                limit = found
+        chunk = data[pos:limit]
+        if not chunk.translate(None, _RUN_BYTES):
+            return limit
+        body = chunk.rstrip(b" \t\r\n")
+        cut = max(body.rfind(c) for c in (b" ", b"\t", b"\r", b"\n", b";", b","))
+        if cut >= 0 and not body[:cut + 1].translate(None, _RUN_BYTES):
+            return pos + cut + 1  # numbers, then the name of a child object
+        m = _RUN_END.search(data, pos)
+        return m.start() if m else len(data)
+
     def _parse_run(self, run: bytes, pos: int) -> np.ndarray:
         text = run.translate(_SEPARATORS_TO_SPACE)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", DeprecationWarning)
-            try:
-                values = np.fromstring(text, dtype=np.float64, sep=" ")
-                return values
-            except (DeprecationWarning, ValueError):
-                pass
+        # numpy parses integers three times faster than floats, and bulk index data (faces)
+        # is integers after the last decimal point of a run: parse that tail as integers.
+        if b"e" not in text and b"E" not in text:
+            dot = text.rfind(b".")
+            split = text.find(b" ", dot) if dot >= 0 else 0
+            if split >= 0 and len(text) - split > 64:
+                head = _fromstring(text[:split], np.float64) if split else np.zeros(0)
+                tail = _fromstring(text[split:], np.int64)
+                if head is not None and tail is not None:
+                    if not len(head):
+                        return tail
+                    self.pending.append((T.NUMBERS, tail, pos + split))
+                    return head
+        values = _fromstring(text, np.float64)
+        if values is not None:
+            return values
         # Slow path only to find the bad number and say where it is.
         offset = 0
         for piece in re.finditer(rb"[^ \t\r\n;,]+", run):

@@ -34,6 +34,7 @@ class Rows:
     template: str
     flat: np.ndarray
     starts: np.ndarray  # n + 1 offsets into flat
+    known_width: int | None = field(default=None, compare=False, repr=False)  # set when built uniform
 
     def __len__(self) -> int:
         return len(self.starts) - 1
@@ -41,10 +42,18 @@ class Rows:
     @property
     def width(self) -> int | None:
         """The common element size, or None for ragged rows."""
+        if self.known_width is not None:
+            return self.known_width
         if len(self) == 0:
             return 0
         sizes = np.diff(self.starts)
         return int(sizes[0]) if np.all(sizes == sizes[0]) else None
+
+    @classmethod
+    def of_width(cls, template: str, flat: np.ndarray, width: int) -> Rows:
+        """Rows that all hold ``width`` numbers."""
+        n = len(flat) // width if width else 0
+        return cls(template, flat, np.arange(n + 1, dtype=np.int64) * width, width)
 
     def table(self) -> np.ndarray:
         """The rows as a 2-D array; only for rows of one width."""
@@ -56,9 +65,8 @@ class Rows:
     @classmethod
     def uniform(cls, template: str, table: np.ndarray) -> Rows:
         table = np.asarray(table)
-        n = table.shape[0]
         width = int(np.prod(table.shape[1:])) if table.ndim > 1 else 1
-        return cls(template, table.reshape(-1), np.arange(n + 1, dtype=np.int64) * width)
+        return cls.of_width(template, table.reshape(-1), width)
 
 
 @dataclass
