@@ -64,7 +64,7 @@ def build_scene(context, filepath: str, options: ExportOptions, warn=None):
     """The model Scene of what ``options`` pick in ``context``, and the SceneBuild that made it."""
     from . import scene as scene_mod
 
-    warn = warn or _Warnings()
+    warn = _Warnings() if warn is None else warn
     path = os.path.abspath(filepath)
     objects = scene_mod.chosen_objects(context, options)
     wm = getattr(context, "window_manager", None)

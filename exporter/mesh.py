@@ -74,8 +74,13 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
     """Flat arrays of ``me``; ``triangulate`` uses Blender's own loop triangles."""
     n_verts, n_corners, n_polys = len(me.vertices), len(me.loops), len(me.polygons)
     attrs = me.attributes
-    positions = _get(attrs["position"].data, "vector", n_verts, np.float32, 3)
-    corner_vert = _get(attrs[".corner_vert"].data, "value", n_corners, np.int32)
+    # A mesh in edit mode lists only its BMesh layers in `attributes` (no "position"):
+    # the slower classic accessors read the same data there.
+    pos_attr, cv_attr = attrs.get("position"), attrs.get(".corner_vert")
+    positions = (_get(pos_attr.data, "vector", n_verts, np.float32, 3) if pos_attr is not None
+                 else _get(me.vertices, "co", n_verts, np.float32, 3))
+    corner_vert = (_get(cv_attr.data, "value", n_corners, np.int32) if cv_attr is not None
+                   else _get(me.loops, "vertex_index", n_corners, np.int32))
     if triangulate:
         me.calc_loop_triangles()
         n_tris = len(me.loop_triangles)
@@ -111,6 +116,8 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
     mat = attrs.get("material_index")
     if mat is not None and mat.domain == "FACE" and n_polys:
         arrays.material_index = _get(mat.data, "value", n_polys, np.int32)
+    elif pos_attr is None and n_polys:
+        arrays.material_index = _get(me.polygons, "material_index", n_polys, np.int32)
     return arrays
 
 

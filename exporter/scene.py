@@ -193,7 +193,10 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
     """The model Mesh an object shows (shared between objects where it can be), or None."""
     opts = build.options
     slots = _slot_materials(ob) if opts.export_materials else ()
-    evaluated = opts.apply_modifiers and _has_evaluated_geometry(ob)
+    # In edit mode ob.data's RNA shows BMesh wrappers (empty UV data, no "position"
+    # attribute), so such an object always goes through to_mesh, which gives a real mesh.
+    editing = ob.mode == "EDIT"
+    evaluated = (opts.apply_modifiers and _has_evaluated_geometry(ob)) or editing
     if evaluated:
         key: object = ("object", ob.as_pointer())
     elif ob.type == "MESH":

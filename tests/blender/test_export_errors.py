@@ -1,0 +1,205 @@
+"""Bad states: faceless meshes, no materials, missing images, bad names, bad paths, failed writes."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+import bpy
+import numpy as np
+import pytest
+from test_export_common import (
+    cube_object,
+    export,
+    link,
+    mesh_object,
+    mod,
+    principled,
+    set_point_colors,
+    set_uvs,
+)
+
+
+def xfile_error(addon):
+    return mod(addon, "xfile_core.errors").XFileError
+
+
+def read(addon, path):
+    return mod(addon, "xfile_core").read_file(str(path))
+
+
+def test_mesh_without_faces_becomes_a_frame(addon, clean_scene, xdir):
+    mesh_object("Points", [(0, 0, 0), (1, 0, 0)], [])
+    link(bpy.data.objects.new("Nothing", bpy.data.meshes.new("Nothing")))
+    cube_object("Box")
+    path = xdir / "faceless.x"
+    result = export(addon, path)
+    assert result.warnings == [
+        "object 'Nothing': its mesh has no faces; written as a frame without a mesh",
+        "object 'Points': its mesh has no faces; written as a frame without a mesh",
+    ]
+    frames = {f.name: f for f, _ in read(addon, path).all_frames()}
+    assert sorted(frames) == ["Box", "Nothing", "Points"]
+    assert frames["Points"].meshes == [] and frames["Nothing"].meshes == []
+    assert len(frames["Box"].meshes[0].faces) == 6
+
+
+def test_object_without_materials_has_no_material_list(addon, clean_scene, xdir):
+    cube_object("Plain")
+    path = xdir / "plain.x"
+    assert export(addon, path, format="bin").warnings == []
+    (m,) = read(addon, path).all_meshes()
+    assert m.material_list is None
+    if shutil.which("assimp"):
+        out = subprocess.run(["assimp", "info", str(path), "-r"], capture_output=True, text=True)
+        assert out.returncode == 0
+        assert "Meshes:             1" in out.stdout
+
+
+def test_missing_image_is_named_in_a_warning(addon, clean_scene, xdir):
+    ob = cube_object("Box")
+    img = bpy.data.images.new("ghost", 2, 2)
+    img.source = "FILE"
+    img.filepath = str(xdir / "maps" / "ghost.png")
+    ob.data.materials.append(principled("Haunted", image=img))
+    path = xdir / "ghost.x"
+    result = export(addon, path)
+    missing = xdir / "maps" / "ghost.png"
+    assert result.warnings == [
+        f"material 'Haunted': image file '{missing}' is missing; its name is written anyway"]
+    (m,) = read(addon, path).all_meshes()
+    assert m.material_list.materials[0].texture_filename == "maps/ghost.png"
+
+
+def test_missing_image_keeps_the_imported_texture_name(addon, clean_scene, xdir):
+    ob = cube_object("Box")
+    img = bpy.data.images.new("ghost", 2, 2)
+    img.source = "FILE"
+    img.filepath = "/nowhere/ghost.bmp"
+    mat = principled("Old", image=img)
+    mat["x_texture_filename"] = "textures\\ghost.bmp"  # what the importer kept from the file
+    ob.data.materials.append(mat)
+    path = xdir / "kept.x"
+    result = export(addon, path, copy_images=True)
+    assert len(result.warnings) == 1 and "'/nowhere/ghost.bmp' is missing" in result.warnings[0]
+    (m,) = read(addon, path).all_meshes()
+    assert m.material_list.materials[0].texture_filename == "textures\\ghost.bmp"
+    assert sorted(os.listdir(xdir)) == ["kept.x"]  # nothing to copy, nothing copied
+
+
+def test_generated_image_has_no_texture_filename(addon, clean_scene, xdir):
+    ob = cube_object("Box")
+    ob.data.materials.append(principled("Painted", image=bpy.data.images.new("paint", 2, 2)))
+    path = xdir / "gen.x"
+    result = export(addon, path)
+    assert result.warnings == ["material 'Painted': image 'paint' has no file; no texture written"]
+    (m,) = read(addon, path).all_meshes()
+    assert m.material_list.materials[0].texture_filename is None
+
+
+def test_invalid_names_are_made_valid_and_reimport(addon, clean_scene, xdir):
+    a = cube_object("Würfel.001", data_name="mesh-1")
+    b = cube_object("2nd box")
+    b.parent = a
+    a.data.materials.append(principled("Mat.Red"))
+    path = xdir / "names.x"
+    result = export(addon, path)
+    assert sorted(result.warnings) == sorted([
+        "object name 'Würfel.001' is not a valid .x identifier; written as 'W_rfel_001'",
+        "object name '2nd box' is not a valid .x identifier; written as '_2nd_box'",
+        "mesh name 'mesh-1' is not a valid .x identifier; written as 'mesh_1'",
+        "mesh name '2nd box' is not a valid .x identifier; written as '_2nd_box'",
+        "material name 'Mat.Red' is not a valid .x identifier; written as 'Mat_Red'",
+    ])
+    bpy.ops.wm.read_homefile(use_empty=True)
+    mod(addon, "importer").import_file(bpy.context, str(path))
+    assert bpy.data.objects["_2nd_box"].parent.name == "W_rfel_001"
+    assert "Mat_Red" in bpy.data.materials
+
+
+def test_missing_folder_is_a_clear_error_and_writes_nothing(addon, clean_scene, xdir):
+    cube_object("Box")
+    target = xdir / "no" / "such" / "dir" / "out.x"
+    with pytest.raises(xfile_error(addon), match=r"the folder '.*no/such/dir' does not exist"):
+        export(addon, target)
+    assert not (xdir / "no").exists()
+
+
+def test_bad_encoding_and_float_size(addon, clean_scene, xdir):
+    cube_object("Box")
+    with pytest.raises(xfile_error(addon), match="unknown encoding 'zip'"):
+        export(addon, xdir / "a.x", format="zip")
+    with pytest.raises(xfile_error(addon), match="float size must be 32 or 64, not 16"):
+        export(addon, xdir / "a.x", float_size=16)
+    assert os.listdir(xdir) == []
+
+
+def test_failed_write_leaves_the_existing_file_untouched(addon, clean_scene, xdir):
+    ob = cube_object("Box")
+    path = xdir / "keep.x"
+    path.write_bytes(b"precious")
+    co = np.zeros(len(ob.data.vertices) * 3, np.float32)
+    ob.data.vertices.foreach_get("co", co)
+    co[0] = np.nan  # .x readers cannot read NaN: the codec refuses to write it
+    ob.data.vertices.foreach_set("co", co)
+    ob.data.update()
+    with pytest.raises(xfile_error(addon), match="NaN"):
+        export(addon, path)
+    assert path.read_bytes() == b"precious"
+    assert os.listdir(xdir) == ["keep.x"]  # no temporary file left behind
+
+
+def test_empty_scene_warns_and_writes_a_valid_file(addon, clean_scene, xdir):
+    path = xdir / "empty.x"
+    result = export(addon, path)
+    assert result.warnings == ["nothing to export: no objects match the options; the file holds no frames"]
+    assert read(addon, path).frames == []
+
+
+def test_edit_mode_exports_the_edit_and_stays_in_edit_mode(addon, clean_scene, xdir):
+    import bmesh
+
+    ob = cube_object("Edited")
+    uv = set_uvs(ob.data)
+    col = set_point_colors(ob.data)
+    ob.data.materials.append(principled("A"))
+    ob.data.materials.append(principled("B"))
+    ob.data.polygons.foreach_set("material_index", np.array([0, 1, 1, 1, 1, 1], np.int32))
+    bpy.context.view_layer.objects.active = ob
+    bpy.ops.object.mode_set(mode="EDIT")
+    bm = bmesh.from_edit_mesh(ob.data)
+    bm.faces.ensure_lookup_table()
+    bmesh.ops.delete(bm, geom=[bm.faces[0]], context="FACES_ONLY")
+    bmesh.update_edit_mesh(ob.data)
+    path = xdir / "edit.x"
+    export(addon, path)
+    assert ob.mode == "EDIT"
+    bpy.ops.object.mode_set(mode="OBJECT")
+    (m,) = read(addon, path).all_meshes()
+    assert len(m.faces) == 5
+    # UVs, colours and material indices come through the edit-mode fallbacks too
+    u = m.uvs[m.faces.indices].copy()
+    u[:, 1] = 1 - u[:, 1]
+    # every exported corner UV is one of the cube's (text keeps 6 decimals)
+    dist = np.abs(u[:, None, :] - uv[None, :, :]).max(axis=2).min(axis=1)
+    assert len(u) == 20 and dist.max() < 2e-6
+    cdist = np.abs(m.vertex_colors.colors[:, None, :] - col[None, :, :]).max(axis=2).min(axis=1)
+    assert cdist.max() < 2e-6
+    assert m.material_list.face_indexes.tolist() == [1] * 5
+
+
+def test_curve_object_is_exported_as_its_mesh(addon, clean_scene, xdir):
+    cu = bpy.data.curves.new("Ring", "CURVE")
+    cu.dimensions = "3D"
+    cu.bevel_depth = 0.1
+    spline = cu.splines.new("POLY")
+    spline.points.add(3)
+    for p, xy in zip(spline.points, [(0, 0), (1, 0), (1, 1), (0, 1)], strict=True):
+        p.co = (xy[0], xy[1], 0.0, 1.0)
+    spline.use_cyclic_u = True
+    link(bpy.data.objects.new("Ring", cu))
+    path = xdir / "curve.x"
+    result = export(addon, path)
+    assert result.meshes == 1 and result.faces > 0
+    assert len(bpy.data.meshes) == 0  # the temporary mesh is gone
