@@ -41,8 +41,9 @@ package: setup
 	$(PY5) scripts/ext_tool.py validate .
 	$(PY5) scripts/ext_tool.py build --source-dir . --output-dir $(BUILD)
 
+# Benchmarks are bench/bench_*.py; the other modules there are their helpers.
 bench: setup
-	@for f in bench/*.py; do [ -e "$$f" ] || continue; echo "== $$f"; $(PY5) "$$f" || exit 1; done
+	@for f in bench/bench_*.py; do [ -e "$$f" ] || continue; echo "== $$f"; $(PY5) "$$f" || exit 1; done
 
 clean:
 	rm -rf $(BUILD) .pytest_cache .ruff_cache
