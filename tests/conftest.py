@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import dev_extension
 import pytest
+
+# Whichever test module imports bpy first, module-mode Blender must not use the user's preferences.
+dev_extension.isolate_user_resources()
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 # shared/ sits beside the checkout, both here and in CI's fresh clone.
