@@ -11,6 +11,7 @@ module-mode Blender away from the user's preferences (blender-notes §0).
 
 from __future__ import annotations
 
+import atexit
 import importlib
 import os
 import shutil
@@ -29,7 +30,9 @@ PACKAGE = f"bl_ext.{REPO_MODULE}.{EXTENSION_ID}"
 def isolate_user_resources() -> str:
     """Point BLENDER_USER_RESOURCES at a fresh temp dir unless it is already set; return it."""
     if "BLENDER_USER_RESOURCES" not in os.environ:
-        os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="io_scene_x-user-")
+        path = tempfile.mkdtemp(prefix="io_scene_x-user-")
+        os.environ["BLENDER_USER_RESOURCES"] = path
+        atexit.register(shutil.rmtree, path, ignore_errors=True)
     return os.environ["BLENDER_USER_RESOURCES"]
 
 
