@@ -29,8 +29,33 @@ def set_custom_normals(me: bpy.types.Mesh, corner_normals: np.ndarray) -> None:
         attr = me.attributes.new("custom_normal", "FLOAT_VECTOR", "CORNER")
         attr.data.foreach_set("vector", normals.ravel())
         return
+    _split_fans_at_zero_area_faces(me)
     # 4.2 wants a (corners, 3) sequence; a flat array raises TypeError.
     me.normals_split_custom_set(normals)
+
+
+def _split_fans_at_zero_area_faces(me: bpy.types.Mesh) -> None:
+    # 4.2 stores a custom normal relative to the "fan" of smooth corners around a vertex;
+    # a zero-area face in the fan (3ds Max cone tips) leaves that frame undefined and the
+    # normals of the real faces beside it come out near zero. Marking the zero-area faces'
+    # edges sharp gives those corners fans of their own. 5.0 stores normals directly.
+    n_faces = len(me.polygons)
+    if not n_faces:
+        return
+    area = np.empty(n_faces, dtype=np.float32)
+    me.polygons.foreach_get("area", area)
+    flat = area <= 1e-12 * max(float(area.max()), 1e-30)
+    if not flat.any():
+        return
+    sizes = np.empty(n_faces, dtype=np.int32)
+    me.polygons.foreach_get("loop_total", sizes)
+    corner_edge = np.empty(len(me.loops), dtype=np.int32)
+    me.attributes[".corner_edge"].data.foreach_get("value", corner_edge)
+    sharp_attr = me.attributes.get("sharp_edge") or me.attributes.new("sharp_edge", "BOOLEAN", "EDGE")
+    sharp = np.zeros(len(me.edges), dtype=bool)
+    sharp_attr.data.foreach_get("value", sharp)
+    sharp[corner_edge[np.repeat(flat, sizes)]] = True
+    sharp_attr.data.foreach_set("value", sharp)
 
 
 def has_custom_normals(me: bpy.types.Mesh) -> bool:

@@ -316,3 +316,36 @@ Mesh M {{
     assert [m.name for m in me.materials] == ["Shared", "Own"]
     expected = [0, 0, 0] if n_face_indexes == 1 else [1, 0, 1]
     assert material_indices(me).tolist() == expected
+
+
+def test_custom_normals_survive_zero_area_faces_beside_them(addon, clean_scene, xdir):
+    # A 3ds Max cone tip: the tip is split into coincident vertices 2, 3, 4, and the real
+    # face (0, 1, 3) sits between two zero-area faces. 4.2 needs those fans split (compat.py)
+    # or the real face's normals collapse towards zero.
+    body = """
+Mesh Tip {
+  5;
+  2.0;0.0;0.0;, 1.8;0.8;0.0;, 0.0;0.0;3.0;, 0.0;0.0;3.0;, 0.0;0.0;3.0;;
+  3;
+  3;0,3,2;,
+  3;0,1,3;,
+  3;1,4,3;;
+  MeshNormals {
+    3;
+    0.8;0.0;0.6;, 0.72;0.32;0.6;, 0.76;0.16;0.6;;
+    3;
+    3;0,2,2;,
+    3;0,1,2;,
+    3;1,2,2;;
+  }
+}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    n, cv = corner_normals(me), corner_verts(me)
+    file_n = np.array([[0.8, 0.0, 0.6], [0.72, 0.32, 0.6], [0.76, 0.16, 0.6]])
+    file_n /= np.linalg.norm(file_n, axis=1)[:, None]
+    normal_of_vertex = {0: 0, 1: 1, 3: 2}  # in the real face
+    real = slice(3, 6)  # polygon 1
+    expected = [file_to_blender(file_n[normal_of_vertex[v]]) for v in cv[real]]
+    np.testing.assert_allclose(n[real], expected, atol=1e-3)
