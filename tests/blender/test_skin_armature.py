@@ -262,10 +262,13 @@ def test_weight_paths_agree_and_bmesh_keeps_normals_and_uvs(addon, clean_scene):
     obs = []
     for tag in ("add", "bmesh"):
         me = bpy.data.meshes.new(tag)
-        grid = np.c_[rng.random((n, 2)), np.zeros(n)].astype(np.float32)
+        # A 20 x 20 vertex grid of well-shaped triangles, as real meshes have.
+        gx, gy = np.meshgrid(np.arange(20.0), np.arange(20.0))
+        grid = np.c_[gx.ravel(), gy.ravel(), 0.1 * np.sin(gx.ravel())].astype(np.float32)
         me.vertices.add(n)
         me.vertices.foreach_set("co", grid.ravel())
-        tris = np.c_[np.arange(n - 2), np.arange(1, n - 1), np.arange(2, n)].astype(np.int32)
+        a = (np.arange(19)[None, :] + 20 * np.arange(19)[:, None]).ravel()
+        tris = np.r_[np.c_[a, a + 1, a + 21], np.c_[a, a + 21, a + 20]].astype(np.int32)
         me.loops.add(tris.size)
         me.polygons.add(len(tris))
         me.loops.foreach_set("vertex_index", tris.ravel())
@@ -296,7 +299,7 @@ def test_weight_paths_agree_and_bmesh_keeps_normals_and_uvs(addon, clean_scene):
     got, ref = (np.empty(3 * len(me.loops), np.float32) for _ in range(2))
     me.corner_normals.foreach_get("vector", got)
     ob_a.data.corner_normals.foreach_get("vector", ref)
-    # 4.2 stores custom normals in a lossy per-fan encoding, which the round trip re-encodes
-    # (measured: up to 5e-5); 5.0 keeps the attribute bit for bit.
-    np.testing.assert_allclose(got, ref, atol=1e-3)
+    # 4.2 stores custom normals in a lossy per-fan encoding, which the round trip re-encodes;
+    # 5.0 keeps the attribute as it is.
+    np.testing.assert_allclose(got, ref, atol=1e-4)
     np.testing.assert_allclose(got.reshape(-1, 3), obs[1][2], atol=1e-2)
