@@ -37,6 +37,35 @@ def options_from_properties(op: bpy.types.Operator, options_cls: type):
     return options_cls(**values)
 
 
+# What the file browser's side panel shows, in collapsible sections; every visible property once.
+IMPORT_PANELS = (
+    ("Transform", ("global_scale", "axis_forward", "axis_up")),
+    ("Geometry", ("use_file_normals", "merge_duplicates", "empties_for_frames")),
+    ("Armature", ("import_skin", "bone_axes")),
+    ("Animation", ("import_animation", "ticks_per_second", "key_times_are_frames")),
+)
+EXPORT_PANELS = (
+    ("Include", ("collection", "selection_only", "visible_only")),
+    ("Transform", ("global_scale", "axis_forward", "axis_up")),
+    ("Geometry", ("apply_modifiers", "triangulate", "export_normals", "export_uvs", "export_colors")),
+    ("Materials", ("export_materials", "copy_images")),
+    ("Armature and Animation", ("export_skin", "export_animation")),
+    ("File", ("format", "float_size")),
+)
+
+
+def draw_panels(op: bpy.types.Operator, layout: bpy.types.UILayout, panels) -> None:
+    """Lay the operator's properties out in collapsible panels (UILayout.panel, Blender 4.1+)."""
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    for title, names in panels:
+        header, body = layout.panel(f"{op.bl_idname}.{title}", default_closed=title != panels[0][0])
+        header.label(text=title)
+        if body:
+            for name in names:
+                body.prop(op, name)
+
+
 def _reasons(errors: list[str], warnings: dict[str, None], report) -> None:
     for w in warnings:
         report({'WARNING'}, w)
@@ -96,6 +125,9 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
 
     def invoke(self, context, event):
         return ImportHelper.invoke_popup(self, context)
+
+    def draw(self, context):
+        draw_panels(self, self.layout, IMPORT_PANELS)
 
     def paths(self) -> list[str]:
         """The files to import: every selected file, or ``filepath`` alone."""
@@ -181,6 +213,9 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
         from .exporter.options import ExportOptions
 
         return options_from_properties(self, ExportOptions)
+
+    def draw(self, context):
+        draw_panels(self, self.layout, EXPORT_PANELS)
 
     def execute(self, context):
         from .exporter import export_file

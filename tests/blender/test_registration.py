@@ -111,6 +111,16 @@ def test_enum_items_match_what_the_options_accept(addon):
     assert {i.identifier for i in bone_axes.enum_items} == {"CHILD", "FILE"}
 
 
+@pytest.mark.parametrize("which", ["import", "export"])
+def test_every_visible_property_is_drawn_once(addon, which):
+    op, panels = ((bpy.ops.import_scene.directx_x, addon.operators.IMPORT_PANELS) if which == "import"
+                  else (bpy.ops.export_scene.directx_x, addon.operators.EXPORT_PANELS))
+    drawn = [name for _, names in panels for name in names]
+    visible = {p.identifier for p in op.get_rna_type().properties
+               if not p.is_hidden and p.identifier not in {"rna_type", "filepath", "check_existing"}}
+    assert sorted(drawn) == sorted(visible)
+
+
 def test_cli_command_registered(addon):
     assert addon.cli._handle is not None
 
