@@ -135,6 +135,22 @@ def _world(ob_eval: bpy.types.Object) -> np.ndarray:
     return np.array(ob_eval.matrix_world, dtype=np.float64)
 
 
+def _local_matrix(ob, ob_eval, world: np.ndarray, parent_world: np.ndarray | None,
+                  exported_parent) -> np.ndarray:
+    """The object's matrix relative to its exported parent frame."""
+    if parent_world is None:
+        return world
+    if exported_parent is ob.parent and ob.parent_type == "OBJECT" and not ob.constraints:
+        # Exactly how Blender composes it (world = parent @ parent_inverse @ basis), with no
+        # inversion: a parent with a zero scale axis (files have them) cannot be inverted.
+        return np.array(ob_eval.matrix_parent_inverse, dtype=np.float64) @ \
+            np.array(ob_eval.matrix_basis, dtype=np.float64)
+    try:
+        return np.linalg.solve(parent_world, world)
+    except np.linalg.LinAlgError:  # a zero-scaled ancestor: the closest there is
+        return np.linalg.pinv(parent_world) @ world
+
+
 def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     """The model Scene of ``objects`` (originals; their evaluated state is read)."""
     for ob in objects:
@@ -160,13 +176,7 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         ob_eval = ob.evaluated_get(dg)
         world = _world(ob_eval)
         worlds[ob.as_pointer()] = world
-        if parent_world is None:
-            local = world
-        else:
-            try:
-                local = np.linalg.solve(parent_world, world)
-            except np.linalg.LinAlgError:  # a zero-scaled parent: the closest there is
-                local = np.linalg.pinv(parent_world) @ world
+        local = _local_matrix(ob, ob_eval, world, parent_world, parent_of[ob.as_pointer()])
         frame = Frame(name=build.frame_names.name_for(ob.as_pointer(), ob.get("x_name", ob.name)),
                       matrix=build.file_matrix(local))
         build.stats.frames += 1
