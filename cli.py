@@ -79,9 +79,15 @@ def main(argv: list[str]) -> int:
         out_dir.mkdir(parents=True, exist_ok=True)
 
     failed = 0
+    outputs: dict[Path, Path] = {}  # output -> the input that produced it
     for name in args.files:
         src = Path(name)
         dst = Path(args.output) if args.output else output_path(src, args.to or X_EXT, out_dir, args.format)
+        earlier = outputs.setdefault(dst.resolve(), src)
+        if earlier is not src:
+            failed += 1
+            print(f"FAILED {src}: {dst} is already the output of {earlier}")
+            continue
         try:
             warnings = convert(src, dst, args.format, int(args.float_size))
         except ConversionError as e:

@@ -47,6 +47,14 @@ def test_every_input_gets_a_result_line(addon, xdir, capsys):
                               f"FAILED {model}: one side must be .x, not .obj -> .fbx"]
 
 
+def test_two_inputs_never_share_an_output(addon, xdir, capsys):
+    (xdir / "a").mkdir()
+    first, second = xdir / "cube.obj", xdir / "a" / "cube.obj"
+    assert addon.cli.main([str(first), str(second), "--out-dir", str(xdir / "o")]) == 1
+    lines = _lines(capsys)
+    assert lines[1] == f"FAILED {second}: {xdir / 'o' / 'cube.x'} is already the output of {first}"
+
+
 def test_unsupported_extension(addon, sample_copy, capsys):
     assert addon.cli.main([str(sample_copy), "--to", ".stl"]) == 1
     assert _lines(capsys) == [f"FAILED {sample_copy}: unsupported extension .stl"]
@@ -183,3 +191,19 @@ def test_export_operator_reports_an_unwritable_path(addon, export_file, clean_sc
     blocker.write_text("")
     with pytest.raises(RuntimeError):
         bpy.ops.export_scene.directx_x(filepath=str(blocker / "cube.x"))
+
+
+@pytest.mark.needs_exporter
+def test_blend_and_fbx_to_x(addon, export_file, clean_scene, xdir, capsys):
+    bpy.ops.mesh.primitive_cube_add()
+    bpy.ops.wm.save_as_mainfile(filepath=str(xdir / "scene.blend"), copy=True)
+    bpy.ops.export_scene.fbx(filepath=str(xdir / "model.fbx"))
+    capsys.readouterr()
+    assert addon.cli.main([str(xdir / "scene.blend"), str(xdir / "model.fbx"), "--format", "bin"]) == 0
+    assert _lines(capsys) == [f"ok {xdir / 'scene.blend'} -> {xdir / 'scene.x'}",
+                              f"ok {xdir / 'model.fbx'} -> {xdir / 'model.x'}"]
+    for name in ("scene.x", "model.x"):
+        assert (xdir / name).read_bytes()[:16] == b"xof 0303bin 0032"
+        assert len(addon.xfile_core.read_file(str(xdir / name)).all_meshes()) == 1
+    # Opening a .blend keeps the preferences, so the extension is still there.
+    assert hasattr(bpy.types, "IMPORT_SCENE_OT_directx_x")
