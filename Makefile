@@ -7,7 +7,8 @@ VERSIONS := 5.0.1 4.2.23
 VENV      = $(CACHE)/venv-bpy-$(1)
 PY        = $(call VENV,$(1))/bin/python
 PY5      := $(call PY,5.0.1)
-PACKAGES := numpy pytest hypothesis ruff
+# ruff is pinned: a newer one may bring new rules into the selected sets.
+PACKAGES := numpy pytest hypothesis ruff==0.17.7
 BUILD    := build
 
 .PHONY: setup test lint demo package bench clean
@@ -15,7 +16,7 @@ BUILD    := build
 setup: $(foreach v,$(VERSIONS),$(call VENV,$(v))/.stamp)
 	@command -v assimp >/dev/null || { apt-get update && apt-get install -y assimp-utils; }
 
-# The stamp records the pinned packages, so a second run is instant and a change reinstalls.
+# The stamp makes a second run instant; an edit here (a new pin) makes pip run again.
 $(CACHE)/venv-bpy-%/.stamp: Makefile
 	@mkdir -p $(CACHE)
 	test -x $(call PY,$*) || $(PYTHON) -m venv $(call VENV,$*)
