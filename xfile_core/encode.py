@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .header import Header
 from .model import (
     Animation,
     AnimationSet,
@@ -115,7 +116,7 @@ class Encoder:
             if template.name not in registry or template.name.lower() not in _STANDARD_NAMES:
                 registry.add(template)
         custom = [t for t in scene.templates if t.name.lower() not in _STANDARD_NAMES]
-        return Document(templates=custom, objects=objects, registry=registry)
+        return Document(header=Header(version=scene.version), templates=custom, objects=objects, registry=registry)
 
     # -- frames ----------------------------------------------------------------------------
     def frame(self, top: Frame) -> DataObject:

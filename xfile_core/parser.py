@@ -343,7 +343,7 @@ class Parser:
         template_name = self.advance()[1]
         name = None
         if self.tok[0] in (T.NAME, T.STRING, T.TYPE):
-            name = self.advance()[1]
+            name = self.advance()[1] or None  # binary writers emit empty NAME tokens for unnamed objects
         elif self.tok[0] == T.NUMBERS and len(self.tok[1]) == 1 and self.lex.__class__ is TextLexer:
             raw = self.lex.data[self.tok[2]:self.lex.pos].decode("latin-1").strip(" \t\r\n;,")
             self.advance()

@@ -75,7 +75,7 @@ class Reference:
 
     name: str | None = None
     guid: str | None = None
-    offset: int = 0
+    offset: int = field(default=0, compare=False)
 
 
 @dataclass
@@ -85,7 +85,7 @@ class DataObject:
     guid: str | None = None
     members: dict[str, Any] = field(default_factory=dict)
     children: list[DataObject | Reference] = field(default_factory=list)
-    offset: int = 0  # where the object starts, for messages
+    offset: int = field(default=0, compare=False)  # where the object starts, for messages
 
     def is_a(self, template: str) -> bool:
         """Template names match case-insensitively (real files write TextureFileName)."""

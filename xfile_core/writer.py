@@ -17,7 +17,7 @@ import tempfile
 import numpy as np
 
 from .errors import XFileError
-from .header import FLOAT_SIZES, FORMATS, Header
+from .header import FLOAT_SIZES, FORMATS, VERSIONS, Header
 from .model import Scene
 from .mszip import compress
 from .templates import FLOAT_TYPES, INT_TYPES, STRING_TYPES, Member, Template, TemplateRegistry, standard_registry
@@ -50,11 +50,11 @@ class _Layouts:
     """Per-template leaf kinds ('i' integer, 'f' float) for an element with a given variable count."""
 
     def __init__(self) -> None:
-        self._cache: dict[tuple[int, int], tuple[str, str]] = {}
+        self._cache: dict[tuple[int, int, str], tuple[str, str]] = {}
 
     def element(self, template: Template, count: int, float_fmt: str) -> tuple[str, str]:
         """(text format of one element, kinds string) for ``template`` with ``count`` variable values."""
-        key = (id(template), count)
+        key = (id(template), count, float_fmt)
         if key not in self._cache:
             self._cache[key] = self._build(template, count, float_fmt)
         return self._cache[key]
@@ -422,7 +422,8 @@ def write_tree_bytes(doc: Document, format: str = "txt", float_size: int = 32) -
     """Serialize a tree in the given encoding."""
     _check_options(format, float_size)
     registry = doc.registry or standard_registry()
-    header = Header(version="0303", format=format, float_size=float_size)
+    version = doc.header.version if doc.header.version in VERSIONS else "0303"
+    header = Header(version=version, format=format, float_size=float_size)
     if header.is_binary:
         payload = _binary_payload(doc, registry, float_size)
     else:
