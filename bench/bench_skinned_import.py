@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import tempfile
 import time
@@ -43,6 +44,15 @@ def _timed(fn) -> float:
     t = time.perf_counter()
     fn()
     return time.perf_counter() - t
+
+
+def _has_cpp_fbx() -> bool:
+    """True where Blender has its C++ FBX importer (4.5+); bpy.ops attributes exist for any name."""
+    try:
+        bpy.ops.wm.fbx_import.get_rna_type()
+    except (KeyError, AttributeError):
+        return False
+    return True
 
 
 def _stats() -> str:
@@ -100,7 +110,7 @@ def run_size(importer, out: Path, triangles: int, skip: set[str]) -> dict[str, f
         times[f"x {fmt}"] = _timed(lambda fmt=fmt: importer.import_file(
             bpy.context, str(paths[fmt]), importer.ImportOptions()))
         print(f"  x {fmt}: {_stats()}")
-    if "fbxcpp" not in skip and hasattr(bpy.ops.wm, "fbx_import") and fbx.exists():
+    if "fbxcpp" not in skip and _has_cpp_fbx() and fbx.exists():
         times["fbx C++"] = _timed(lambda: bpy.ops.wm.fbx_import(filepath=str(fbx)))
         print(f"  fbx C++: {_stats()}")
     if "fbx" not in skip and fbx.exists():
@@ -154,9 +164,21 @@ def main(argv: list[str]) -> int:
             targets += report(n, run_size(importer, out, n, skip))
         return 1 if args.check and not all(ok for _, ok in targets) else 0
     finally:
+        import addon_utils
+
+        # bpy 4.2 segfaults at exit while add-on operators are still registered (blender-notes §0).
+        for name in ("io_scene_fbx", "io_scene_gltf2"):
+            addon_utils.disable(name, default_set=False)
         dev_extension.disable(ext)
 
 
 if __name__ == "__main__":
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
-    sys.exit(main(argv))
+    rc = main(argv)
+    if bpy.app.version < (4, 3, 0):
+        # The 4.2 module segfaults in interpreter teardown once the glTF add-on has imported a
+        # file, even after disabling it; the results are printed, so skip the teardown.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(rc)
+    sys.exit(rc)
