@@ -41,6 +41,8 @@ def _discover() -> list[str]:
 
 
 FILES = _discover() if CORPUS.is_dir() else []
+# The named files of the issue, with bones kept on the file's axes instead of pointing at children.
+FILE_AXES = [f for f in FILES if any(k in f for k in ("tiny.x", "Testwuson", "anim_test", "BCN_", "bat.x"))]
 
 
 # --- the reference: numpy only, from the model -------------------------------------------
@@ -242,18 +244,21 @@ def _oracle(rel):
     return None
 
 
-@pytest.mark.parametrize("rel", FILES)
-def test_imported_scene_moves_as_the_model_says(addon, clean_scene, corpus_dir, rel):
+CASES = [(f, "CHILD") for f in FILES] + [(f, "FILE") for f in FILE_AXES]
+
+
+@pytest.mark.parametrize(("rel", "bone_axes"), CASES)
+def test_imported_scene_moves_as_the_model_says(addon, clean_scene, corpus_dir, rel, bone_axes):
     importer = importlib.import_module(addon.__name__ + ".importer")
     path = corpus_dir / rel
     model = xfile_core.read_file(path)
     fps = bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
     tps = model.ticks_per_second or 4800
-    options = importer.ImportOptions()
+    options = importer.ImportOptions(bone_axes=bone_axes)
     if _dense(model, fps / tps):
         # Keys 1-5 ticks apart at 4800 ticks/s (Blitz3D, Dark Basic): the times are frames.
         tps = fps
-        options = importer.ImportOptions(ticks_per_second=fps)
+        options = importer.ImportOptions(bone_axes=bone_axes, ticks_per_second=fps)
     result = importer.import_file(bpy.context, str(path), options)
     conv = conversion_matrix()
     c4 = np.eye(4)
