@@ -4,11 +4,11 @@ Order of the steps, and why:
 
 1. Faces with fewer than 3 corners, an index outside the vertex array or a vertex used
    twice are dropped (one warning per mesh): Blender must never see them.
-2. Per-corner file data (normals through their own face lists, UVs and extra UV sets
-   gathered through the file's vertex index) is built before any vertex is merged, so
-   welding vertices never loses a seam.
-3. The winding is reversed when the axis conversion mirrors: every polygon's corners
-   AND every per-corner array are permuted with the same permutation.
+2. The winding is reversed when the axis conversion mirrors: every polygon's corners AND
+   every per-corner index array (file vertex, normal index) get the same permutation.
+3. Per-corner file data (normals through their own face lists, UVs and extra UV sets
+   through the file's vertex index) is gathered through those reversed index arrays,
+   never through merged vertices, so welding vertices never loses a seam.
 4. ``merge_duplicates`` welds vertices whose VertexDuplicationIndices agree; the first
    vertex of each group gives the position and the per-vertex colour.
 """
@@ -81,8 +81,9 @@ def reversed_corner_order(sizes: np.ndarray) -> np.ndarray:
     return starts[fid] + (sizes[fid] - 1 - pos)
 
 
-def _normals_per_corner(mesh: Mesh, keep_faces: np.ndarray, label: str,
-                        to_blender_dirs: Callable, warn: Callable[[str], None]) -> np.ndarray | None:
+def _normal_indices(mesh: Mesh, keep_faces: np.ndarray, label: str,
+                    warn: Callable[[str], None]) -> np.ndarray | None:
+    """Per kept corner, the index of its MeshNormals vector; None when the normals do not fit."""
     normals = mesh.normals
     if normals is None or len(normals.vectors) == 0:
         return None
@@ -94,10 +95,17 @@ def _normals_per_corner(mesh: Mesh, keep_faces: np.ndarray, label: str,
     if len(nidx) and (nidx.min() < 0 or nidx.max() >= len(normals.vectors)):
         warn(f"mesh {label}: a MeshNormals index is out of range; using Blender's normals")
         return None
-    vectors = to_blender_dirs(normals.vectors)
     if not keep_faces.all():
         nidx = nidx[np.repeat(keep_faces, mesh.faces.sizes)]
-    return vectors[nidx]
+    return nidx
+
+
+def _corner_reverser(sizes: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """A function reversing every polygon's corners in a flat per-corner array."""
+    if (sizes == 3).all():  # the common all-triangle mesh: no index array needed
+        return lambda a: np.ascontiguousarray(a.reshape(-1, 3, *a.shape[1:])[:, ::-1]).reshape(a.shape)
+    perm = reversed_corner_order(sizes)
+    return lambda a: a[perm]
 
 
 def _per_vertex_sets(mesh: Mesh, n_vertices: int, label: str, warn: Callable[[str], None]
@@ -203,25 +211,25 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
         blender_index = blender_index[corner_keep]
     kept_sizes = sizes[keep]
 
-    # 2. per-corner data through the file's vertex index.
+    # 2. winding: one permutation for the polygons' corners and every per-corner array,
+    #    applied to the index arrays before anything is gathered through them.
+    reverse = _corner_reverser(kept_sizes) if flip and len(kept_sizes) else (lambda a: a)
+    corner_vert = reverse(blender_index.astype(np.int32))
+    file_corner = reverse(indices)
+
+    # 3. per-corner data through the file's vertex (or normal) index.
     normals = None
     if use_normals:
-        normals = _normals_per_corner(mesh, keep, label, to_blender_dirs, warn)
+        nidx = _normal_indices(mesh, keep, label, warn)
+        if nidx is not None:
+            normals = to_blender_dirs(mesh.normals.vectors)[reverse(nidx)]
     uv_layers = []
     uv_sets, other_sets = _per_vertex_sets(mesh, n_vertices, label, warn)
     for name, uv in uv_sets:
-        c = uv[indices].astype(np.float32)
-        c[:, 1] = 1.0 - c[:, 1]  # the file's v grows downwards, Blender's upwards
-        uv_layers.append((name, c))
-
-    # 3. winding.
-    corner_vert = blender_index
-    if flip and len(kept_sizes):
-        perm = reversed_corner_order(kept_sizes)
-        corner_vert = corner_vert[perm]
-        if normals is not None:
-            normals = normals[perm]
-        uv_layers = [(n, uv[perm]) for n, uv in uv_layers]
+        per_vertex = np.empty((n_vertices, 2), dtype=np.float32)
+        per_vertex[:, 0] = uv[:, 0]
+        per_vertex[:, 1] = 1.0 - uv[:, 1]  # the file's v grows downwards, Blender's upwards
+        uv_layers.append((name, per_vertex[file_corner]))
 
     colors = _vertex_colors(mesh, n_vertices, label, warn)
     points = positions
@@ -239,7 +247,7 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
     return MeshArrays(
         positions=pos,
         loop_start=loop_start,
-        corner_vert=corner_vert.astype(np.int32),
+        corner_vert=corner_vert,
         normals=None if normals is None else np.ascontiguousarray(normals, dtype=np.float32),
         uv_layers=uv_layers,
         colors=colors,

@@ -2,7 +2,8 @@
 
 Bulk data goes straight into attribute arrays (blender-notes §4): ``position`` and
 ``.corner_vert`` instead of ``vertices.co``/``loops.vertex_index``, the ``material_index``
-attribute instead of ``polygons.material_index``, custom normals through ``compat``.
+attribute instead of ``polygons.material_index``, UV maps as FLOAT2 corner attributes,
+custom normals through ``compat``.
 ``validate()`` is not called: :func:`geometry.prepare` has already removed everything it
 would fix, and it costs as much as building the mesh.
 
@@ -71,8 +72,9 @@ def create_mesh(build: ImportBuild, name: str, a: geometry.MeshArrays) -> bpy.ty
         if k >= MAX_UV_LAYERS:
             build.warn(f"mesh {name}: more than {MAX_UV_LAYERS} UV sets; the others are not imported")
             break
-        layer = me.uv_layers.new(name=uv_name, do_init=False)
-        layer.data.foreach_set("uv", np.ascontiguousarray(uv).ravel())
+        # A FLOAT2 corner attribute is a UV map, and 5-10x faster to fill than uv_layers.new.
+        attr = me.attributes.new(uv_name, "FLOAT2", "CORNER")
+        attr.data.foreach_set("vector", np.ascontiguousarray(uv).ravel())
     if a.colors is not None:
         attr = me.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
         attr.data.foreach_set("color", np.ascontiguousarray(a.colors, dtype=np.float32).ravel())

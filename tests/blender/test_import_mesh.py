@@ -119,6 +119,9 @@ def test_uvs_have_v_flipped_per_corner(addon, clean_scene, xdir):
     file_uv = {0: (0.0, 0.0), 1: (0.0, 1.0), 2: (1.0, 0.25)}
     expected = [(file_uv[v][0], 1.0 - file_uv[v][1]) for v in corner_verts(me)]
     np.testing.assert_allclose(uvs(me), expected, atol=1e-6)
+    # The map is the one textures and the UV editor use.
+    assert me.uv_layers.active.name == "UVMap"
+    assert [layer.active_render for layer in me.uv_layers] == [True]
 
 
 def test_vertex_colors_are_a_point_color_attribute(addon, clean_scene, xdir):
