@@ -36,6 +36,48 @@ DEFAULT_TICKS_PER_SECOND = 4800  # the DirectX SDK convention when AnimTicksPerS
 
 
 # --- bpy-free math ---------------------------------------------------------------------------
+# Small matrices are inverted here with cross products: numpy's LAPACK inverse costs 0.1-0.3 ms
+# per 4x4 call on a busy machine (thread start-up), which added 0.6 s to a 64-bone import.
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross costs ~50 us of Python per call on small arrays; this is plain array arithmetic.
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def det3(a: np.ndarray) -> np.ndarray:
+    """Determinants of (..., 3, 3) matrices."""
+    return np.einsum("...i,...i->...", a[..., 0, :], _cross(a[..., 1, :], a[..., 2, :]))
+
+
+def affine_inverse(m: np.ndarray) -> np.ndarray:
+    """Inverse of affine column-vector 4x4 matrices (..., 4, 4) whose last row is 0, 0, 0, 1."""
+    a = m[..., :3, :3]
+    r0, r1, r2 = a[..., 0, :], a[..., 1, :], a[..., 2, :]
+    adj = np.stack([_cross(r1, r2), _cross(r2, r0), _cross(r0, r1)], axis=-1)
+    inv_a = adj / det3(a)[..., None, None]
+    out = np.zeros(m.shape)
+    out[..., :3, :3] = inv_a
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", inv_a, m[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
+class Converter:
+    """:func:`axes.matrix_to_blender` (the same formula, with the global scale) for many matrices."""
+
+    def __init__(self, conv_scaled: np.ndarray) -> None:
+        self.c4 = np.eye(4)
+        self.c4[:3, :3] = conv_scaled
+        self.c4_inv = affine_inverse(self.c4)
+
+    def __call__(self, file_matrices: np.ndarray) -> np.ndarray:
+        """File row-vector matrices (..., 4, 4) as Blender column-vector matrices."""
+        m = np.asarray(file_matrices, dtype=np.float64)
+        return self.c4 @ np.swapaxes(m, -1, -2) @ self.c4_inv
+
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -132,7 +174,7 @@ def decompose_row(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     s = np.linalg.norm(a, axis=1)
     s = np.where(s > 0, s, 1.0)
     r = a / s[:, None]
-    if np.linalg.det(r) < 0:
+    if det3(r) < 0:
         s, r = -s, -r
     return s, matrix_to_quat(r[None])[0], np.asarray(m, dtype=np.float64)[3, :3].copy()
 
@@ -204,7 +246,7 @@ def split_basis(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     a = m[:, :3, :3]
     scale = np.linalg.norm(a, axis=1)  # column norms
     scale = np.where(scale > 0, scale, 1.0)
-    neg = np.linalg.det(a) < 0
+    neg = det3(a) < 0
     scale[neg] *= -1
     rot = a / scale[:, None, :]
     return loc, make_continuous(matrix_to_quat(rot)), scale
@@ -222,10 +264,9 @@ class _Track:
         default_factory=list)  # (data path prefix, group, frames, loc, quat, scale, bezier, cyclic)
 
 
-def _blender_batch(build: ImportBuild, mats: np.ndarray) -> np.ndarray:
-    c4 = np.eye(4)
-    c4[:3, :3] = build.conv_scaled if hasattr(build, "conv_scaled") else build.conv
-    return c4 @ np.transpose(mats, (0, 2, 1)) @ np.linalg.inv(c4)
+def converter_for(build: ImportBuild) -> Converter:
+    """The file-to-Blender matrix conversion of this import (axes and global scale)."""
+    return Converter(build.conv_scaled if hasattr(build, "conv_scaled") else build.conv)
 
 
 def _tick_rate(build: ImportBuild) -> float:
@@ -282,6 +323,7 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
     fps = render.fps / render.fps_base
     rate = 1.0 if build.options.key_times_are_frames else fps / _tick_rate(build)
     frames_by_name = _frames_by_name(build)
+    cv = converter_for(build)
     bones: dict[int, tuple] = {}
     for res in getattr(build, "armatures", []):
         for fid, name in res.bone_names.items():
@@ -314,7 +356,7 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 build.warn(f"{label}: {note}")
             if len(ticks) == 0:
                 continue
-            mats = _blender_batch(build, local)
+            mats = cv(local)
             if id(frame) in bones:
                 res, name = bones[id(frame)]
                 left, right = res.basis_factors[id(frame)]
@@ -328,9 +370,8 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                     continue
                 fac = object_factor.get(id(idb))
                 if fac is None:
-                    rest = _blender_batch(build, np.eye(4)[None] if frame.matrix is None
-                                          else np.asarray(frame.matrix, dtype=np.float64)[None])[0]
-                    fac = np.array(idb.matrix_basis) @ np.linalg.inv(rest)
+                    rest = cv(np.eye(4) if frame.matrix is None else frame.matrix)
+                    fac = np.array(idb.matrix_basis) @ affine_inverse(rest)
                     object_factor[id(idb)] = fac
                 basis = fac @ mats
                 idb.rotation_mode = "QUATERNION"

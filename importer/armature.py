@@ -1,6 +1,7 @@
 """Armatures, vertex groups and the Armature modifier for skinned meshes (issue 4).
 
-The math, in Blender's column-vector world space (``cv`` = ``ImportBuild.blender_matrix``):
+The math, in Blender's column-vector world space (``cv`` = ``ImportBuild.blender_matrix``,
+batched in ``animation.Converter``):
 
 - The file skins ``v' = Σ w · v · Offset_b · BoneWorld_b`` (row vectors) and ignores the
   mesh frame's own matrix. Blender deforms ``Σ w · Arm · Pose_b · Rest_b⁻¹ · Arm⁻¹ · Obj · v``.
@@ -29,6 +30,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
+from .animation import affine_inverse, converter_for
 from .skeleton import SkeletonPlan
 
 if TYPE_CHECKING:
@@ -51,15 +53,12 @@ class ArmatureResult:
 
 
 def orthonormalize(m: np.ndarray) -> np.ndarray:
-    """The rigid part (rotation and translation) of a 4x4 column-vector matrix."""
+    """The rigid part of a 4x4 column-vector matrix: its axes without scale (Gram-Schmidt, x first)."""
     out = np.eye(4)
-    a = m[:3, :3]
-    u, _, vt = np.linalg.svd(a)
-    r = u @ vt
-    if np.linalg.det(r) < 0:  # a mirrored bind: keep a proper rotation, the pose absorbs the mirror
-        u[:, -1] *= -1
-        r = u @ vt
-    out[:3, :3] = r
+    x = m[:3, 0] / np.linalg.norm(m[:3, 0])
+    y = m[:3, 1] - np.dot(m[:3, 1], x) * x
+    y /= np.linalg.norm(y)
+    out[:3, 0], out[:3, 1], out[:3, 2] = x, y, np.cross(x, y)  # a mirrored bind becomes a rotation
     out[:3, 3] = m[:3, 3]
     return out
 
@@ -244,6 +243,7 @@ def _mesh_frames(build: ImportBuild, plan: SkeletonPlan) -> list[tuple[Mesh, bpy
 def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
                mesh_k: dict[int, np.ndarray]) -> list[np.ndarray]:
     """The bind matrix of every bone in armature space (may carry scale)."""
+    cv = converter_for(build)
     offsets: dict[str, np.ndarray] = {}
     for mesh in plan.meshes:
         k = mesh_k.get(id(mesh))
@@ -251,18 +251,18 @@ def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
             continue
         for sw in mesh.skin_weights:
             if sw.bone not in offsets:
-                off = build.blender_matrix(np.asarray(sw.offset, dtype=np.float64))
-                offsets[sw.bone] = k @ np.linalg.inv(off)
+                off = cv(np.asarray(sw.offset, dtype=np.float64))
+                offsets[sw.bone] = k @ affine_inverse(off)
     raws: list[np.ndarray] = []
     for frame, par in zip(plan.bones, plan.parents, strict=True):
         if frame.name in offsets:
             raws.append(offsets[frame.name])
             continue
-        local = build.blender_matrix(np.eye(4) if frame.matrix is None else frame.matrix)
+        local = cv(np.eye(4) if frame.matrix is None else frame.matrix)
         if par >= 0:
             raws.append(raws[par] @ local)
         else:
-            raws.append(np.linalg.inv(arm_world) @ build.blender_matrix(build.file_world_matrix(frame)))
+            raws.append(affine_inverse(arm_world) @ cv(build.file_world_matrix(frame)))
     return raws
 
 
@@ -340,12 +340,13 @@ class _EditModeGuard:
 
 def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
     opts = build.options
-    arm_world = build.blender_matrix(build.file_world_matrix(plan.root_parent))
-    inv_arm = np.linalg.inv(arm_world)
+    cv = converter_for(build)
+    arm_world = cv(build.file_world_matrix(plan.root_parent))
+    inv_arm = affine_inverse(arm_world)
     entries = _mesh_frames(build, plan)
     mesh_k: dict[int, np.ndarray] = {}
     for mesh, _ob, frame in entries:
-        mesh_k.setdefault(id(mesh), inv_arm @ build.blender_matrix(build.file_world_matrix(frame)))
+        mesh_k.setdefault(id(mesh), inv_arm @ cv(build.file_world_matrix(frame)))
     for mesh in plan.meshes:  # a mesh without an object (should not happen): at its file place
         mesh_k.setdefault(id(mesh), inv_arm.copy())
 
@@ -391,16 +392,18 @@ def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
         if name != frame.name:
             build.warn(f"bone '{frame.name}' is named '{name}' in Blender (names must be unique and short)")
 
-    # Pose factors from the rests Blender really stores.
-    stored = [np.array(arm.bones[n].matrix_local) for n in actual_names]
+    # Pose factors from the rests Blender really stores, all bones at once.
+    stored = np.array([np.array(arm.bones[n].matrix_local) for n in actual_names])
+    raw = np.array(raws)
+    parents = np.array(plan.parents)
+    raw_parent = np.where((parents >= 0)[:, None, None], raw[np.maximum(parents, 0)], np.eye(4))
+    lefts = affine_inverse(stored) @ raw_parent
+    rights = affine_inverse(raw) @ stored
+    locals_ = cv(np.array([np.eye(4) if f.matrix is None else f.matrix for f in plan.bones]))
+    bases = lefts @ locals_ @ rights
     for i, frame in enumerate(plan.bones):
-        par = plan.parents[i]
-        raw_parent = raws[par] if par >= 0 else np.eye(4)
-        left = np.linalg.inv(stored[i]) @ raw_parent
-        right = np.linalg.inv(raws[i]) @ stored[i]
-        result.basis_factors[id(frame)] = (left, right)
-        local = build.blender_matrix(np.eye(4) if frame.matrix is None else frame.matrix)
-        arm_ob.pose.bones[actual_names[i]].matrix_basis = Matrix((left @ local @ right).tolist())
+        result.basis_factors[id(frame)] = (lefts[i], rights[i])
+        arm_ob.pose.bones[actual_names[i]].matrix_basis = Matrix(bases[i].tolist())
 
     # Meshes: parent to the armature (K keeps them in place), vertex groups, modifier.
     for plan_missing in plan.missing:
@@ -437,6 +440,7 @@ def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
     if not pending:
         return
     build.context.view_layer.update()
+    cv = converter_for(build)
     worlds = [np.array(ob.matrix_world) for ob, _ in pending]
     for (ob, frame), world in zip(pending, worlds, strict=True):
         res = owner[id(frame)]
@@ -449,10 +453,10 @@ def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
         ob.parent = res.object
         ob.parent_type = "BONE"
         ob.parent_bone = name
-        ob.matrix_parent_inverse = Matrix((np.linalg.inv(tail) @ np.linalg.inv(right)).tolist())
+        ob.matrix_parent_inverse = Matrix((affine_inverse(tail) @ affine_inverse(right)).tolist())
         # At the file's pose the bone frame's world is cv(file world): the basis is the rest.
-        frame_world = build.blender_matrix(build.file_world_matrix(frame))
-        ob.matrix_basis = Matrix((np.linalg.inv(frame_world) @ world).tolist())
+        frame_world = cv(build.file_world_matrix(frame))
+        ob.matrix_basis = Matrix((affine_inverse(frame_world) @ world).tolist())
 
 
 def build_armatures(build: ImportBuild, plans: list[SkeletonPlan]) -> list[ArmatureResult]:

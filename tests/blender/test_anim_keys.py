@@ -242,3 +242,18 @@ def test_bench_runs_tiny(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "x bin" in proc.stdout and "x txt" in proc.stdout and "gltf" in proc.stdout
     assert "fbx py" in proc.stdout
+
+
+def test_batched_conversion_equals_axes_module(addon):
+    animation = importlib.import_module(addon.__name__ + ".importer.animation")
+    axes = importlib.import_module(addon.__name__ + ".axes")
+    rng = np.random.default_rng(7)
+    conv = axes.conversion("-Z", "Y") * 2.5
+    mats = np.zeros((5, 4, 4))
+    mats[:, :3, :3] = rng.normal(size=(5, 3, 3))
+    mats[:, 3, :3] = rng.normal(size=(5, 3))
+    mats[:, 3, 3] = 1
+    got = animation.Converter(conv)(mats)
+    for m, g in zip(mats, got, strict=True):
+        np.testing.assert_allclose(g, axes.matrix_to_blender(m, conv), atol=1e-12)
+        np.testing.assert_allclose(animation.affine_inverse(g), np.linalg.inv(g), atol=1e-9)
