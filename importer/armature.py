@@ -111,9 +111,12 @@ def skin_header_warnings(mesh: Mesh, n_vertices: int, label: str) -> list[str]:
     ok = (corners >= 0) & (corners < n_vertices)
     starts = faces.starts
     per_vertex = np.zeros(n_vertices, dtype=np.int64)
+    touched = np.zeros(n_vertices, dtype=bool)
     for sw in mesh.skin_weights:
         idx = np.asarray(sw.indices, dtype=np.int64)
-        per_vertex[np.unique(idx[(idx >= 0) & (idx < n_vertices)])] += 1
+        touched[:] = False
+        touched[idx[(idx >= 0) & (idx < n_vertices)]] = True  # a vertex listed twice counts once
+        per_vertex += touched
     worst_vertex = int(per_vertex.max())
     # No face can touch more bones than its corners carry: skip the exact count when that is enough.
     need_faces = len(faces) and len(corners) and \
@@ -144,16 +147,25 @@ def skin_header_warnings(mesh: Mesh, n_vertices: int, label: str) -> list[str]:
 # --- vertex groups ---------------------------------------------------------------------------
 
 
-def fill_vertex_group(vg: bpy.types.VertexGroup, indices: np.ndarray, weights: np.ndarray) -> None:
+def _runs(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sort order of ``weights`` and where each run of equal values starts in it (one sort)."""
+    order = np.argsort(weights, kind="stable")
+    ws = weights[order]
+    starts = np.flatnonzero(np.r_[True, ws[1:] != ws[:-1]]) if len(ws) else np.zeros(0, np.int64)
+    return order, starts
+
+
+def fill_vertex_group(vg: bpy.types.VertexGroup, indices: np.ndarray, weights: np.ndarray,
+                      runs: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """Add ``weights`` at ``indices`` with one ``VertexGroup.add`` per distinct weight value."""
     if len(indices) == 0:
         return
     w32 = np.asarray(weights, dtype=np.float32)
-    values, inverse = np.unique(w32, return_inverse=True)
-    order = np.argsort(inverse, kind="stable")
-    bounds = np.searchsorted(inverse[order], np.arange(len(values) + 1))
+    order, starts = runs if runs is not None else _runs(w32)
+    bounds = np.r_[starts, len(order)].tolist()
+    values = w32[order[starts]].tolist()
     idx_sorted = np.asarray(indices, dtype=np.int64)[order].tolist()
-    for k, w in enumerate(values.tolist()):
+    for k, w in enumerate(values):
         vg.add(idx_sorted[bounds[k]:bounds[k + 1]], w, "REPLACE")
 
 
@@ -222,14 +234,15 @@ def _add_vertex_groups(build: ImportBuild, ob: bpy.types.Object, mesh: Mesh,
     total = sum(len(g[1]) for g in groups)
     if total == 0:
         return
-    distinct = sum(len(np.unique(g[2])) for g in groups)
+    runs = [_runs(g[2]) for g in groups]
+    distinct = sum(len(r[1]) for r in runs)
     me = ob.data
     bmesh_cost = total * _BMESH_WEIGHT_COST + (len(me.vertices) + len(me.loops)) * _BMESH_ELEMENT_COST
     if distinct * _ADD_COST > bmesh_cost:
         fill_with_bmesh(me, groups)
         return
-    for index, target, w in groups:
-        fill_vertex_group(ob.vertex_groups[index], target, w)
+    for (index, target, w), r in zip(groups, runs, strict=True):
+        fill_vertex_group(ob.vertex_groups[index], target, w, r)
 
 
 # --- the armature ----------------------------------------------------------------------------
