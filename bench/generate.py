@@ -13,7 +13,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from xfile_core import (  # noqa: E402
+from xfile_core import (
     Animation,
     AnimationKey,
     AnimationSet,
@@ -53,15 +53,24 @@ def grid_mesh(n_triangles: int, name: str = "Grid") -> Mesh:
     normals = np.column_stack([dzdx.ravel(), dzdy.ravel(), -np.ones(dzdx.size)])
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     uvs = np.column_stack([xs.ravel() / 2.0, 1.0 - ys.ravel()])
-    materials = [Material(name="Red", face_color=np.array([0.8, 0.1, 0.1, 1.0]), power=20.0),
-                 Material(name="Blue", face_color=np.array([0.1, 0.2, 0.8, 1.0]), power=5.0)]
+    materials = [
+        Material(name="Red", face_color=np.array([0.8, 0.1, 0.1, 1.0]), power=20.0),
+        Material(name="Blue", face_color=np.array([0.1, 0.2, 0.8, 1.0]), power=5.0),
+    ]
     per_face = (np.arange(len(tris)) // max(1, len(tris) // 8)) % 2
-    return Mesh(name=name, positions=positions, faces=faces,
-                normals=MeshNormals(normals, FaceList.triangles(tris)), uvs=uvs,
-                material_list=MaterialList(2, per_face.astype(np.int64), materials))
+    return Mesh(
+        name=name,
+        positions=positions,
+        faces=faces,
+        normals=MeshNormals(normals, FaceList.triangles(tris)),
+        uvs=uvs,
+        material_list=MaterialList(2, per_face.astype(np.int64), materials),
+    )
 
 
-def skin(mesh: Mesh, root: Frame, bones: int = 64, keys: int = 500, weights_per_vertex: int = 4) -> AnimationSet:
+def skin(
+    mesh: Mesh, root: Frame, bones: int = 64, keys: int = 500, weights_per_vertex: int = 4
+) -> AnimationSet:
     """Bone chain along x under ``root``, up to 4 weights per vertex, and ``keys`` keys per bone."""
     xmin, xmax = mesh.positions[:, 0].min(), mesh.positions[:, 0].max()
     step = (xmax - xmin) / bones
@@ -91,8 +100,13 @@ def skin(mesh: Mesh, root: Frame, bones: int = 64, keys: int = 500, weights_per_
         angle = 0.3 * np.sin(times / 4800.0 * 2 * np.pi + b * 0.1)
         rot = np.column_stack([np.cos(angle / 2), np.zeros(keys), np.zeros(keys), np.sin(angle / 2)])
         pos = np.tile(frame.matrix[3, :3], (keys, 1))
-        anims.append(Animation(name=f"Anim{b:02d}", target=frame.name,
-                               keys=[AnimationKey(0, times, rot), AnimationKey(2, times, pos)]))
+        anims.append(
+            Animation(
+                name=f"Anim{b:02d}",
+                target=frame.name,
+                keys=[AnimationKey(0, times, rot), AnimationKey(2, times, pos)],
+            )
+        )
     return AnimationSet(name="Wave", animations=anims)
 
 
@@ -110,8 +124,13 @@ def grid_scene(n_triangles: int, *, skinned: bool = False, bones: int = 64, keys
     return scene
 
 
-def write_bench_files(outdir: str | os.PathLike, n_triangles: int, *, skinned: bool = False,
-                      formats: tuple[str, ...] = ("txt", "bin")) -> dict[str, Path]:
+def write_bench_files(
+    outdir: str | os.PathLike,
+    n_triangles: int,
+    *,
+    skinned: bool = False,
+    formats: tuple[str, ...] = ("txt", "bin"),
+) -> dict[str, Path]:
     """Write the scene once per encoding; returns {format: path}."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

@@ -10,8 +10,13 @@ from .model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_S
 from .reader import read_file, read_tree
 from .writer import FORMATS, write_tree
 
-_KEY_NAMES = {KEY_ROTATION: "rotation", KEY_SCALE: "scale", KEY_POSITION: "position",
-              KEY_MATRIX_DOC: "matrix", KEY_MATRIX: "matrix"}
+_KEY_NAMES = {
+    KEY_ROTATION: "rotation",
+    KEY_SCALE: "scale",
+    KEY_POSITION: "position",
+    KEY_MATRIX_DOC: "matrix",
+    KEY_MATRIX: "matrix",
+}
 
 
 def describe(scene: Scene, header: str = "") -> str:
@@ -50,13 +55,17 @@ def describe(scene: Scene, header: str = "") -> str:
         r, g, b, a = (float(x) for x in mat.face_color)
         tex = f"  texture {mat.texture_filename!r}" if mat.texture_filename else ""
         lines.append(f"  {mat.name or '(unnamed)'}: color ({r:.3g}, {g:.3g}, {b:.3g}, {a:.3g}){tex}")
-    lines.append(f"animation sets: {len(scene.animation_sets)}"
-                 + (f" (ticks per second: {scene.ticks_per_second})" if scene.ticks_per_second else ""))
+    lines.append(
+        f"animation sets: {len(scene.animation_sets)}"
+        + (f" (ticks per second: {scene.ticks_per_second})" if scene.ticks_per_second else "")
+    )
     for aset in scene.animation_sets:
         kinds = sorted({_KEY_NAMES.get(k.key_type, str(k.key_type)) for a in aset.animations for k in a.keys})
         keys = sum(len(k.times) for a in aset.animations for k in a.keys)
-        lines.append(f"  {aset.name or '(unnamed)'}: {len(aset.animations)} animations, {keys} keys"
-                     + (f" ({', '.join(kinds)})" if kinds else ""))
+        lines.append(
+            f"  {aset.name or '(unnamed)'}: {len(aset.animations)} animations, {keys} keys"
+            + (f" ({', '.join(kinds)})" if kinds else "")
+        )
     lines.append(f"warnings: {len(scene.warnings)}")
     lines.extend(f"  {w}" for w in scene.warnings)
     return "\n".join(lines)
@@ -64,9 +73,13 @@ def describe(scene: Scene, header: str = "") -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="python -m xfile_core", description="Read, check and convert DirectX .x files.")
+    parser = argparse.ArgumentParser(
+        prog="python -m xfile_core", description="Read, check and convert DirectX .x files."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
-    info = sub.add_parser("info", help="summarize a file: frames, meshes, materials, skin, animation, warnings")
+    info = sub.add_parser(
+        "info", help="summarize a file: frames, meshes, materials, skin, animation, warnings"
+    )
     info.add_argument("file")
     validate = sub.add_parser("validate", help="exit 0 if the file reads, 1 with the error if not")
     validate.add_argument("file")

@@ -9,12 +9,44 @@ import numpy as np
 from . import tokens as T
 from .errors import XFileError
 
-_KEYWORD_CODES = {40: "WORD", 41: "DWORD", 42: "FLOAT", 43: "DOUBLE", 44: "CHAR", 45: "UCHAR", 46: "SWORD",
-                  47: "SDWORD", 48: "VOID", 49: "STRING", 50: "UNICODE", 51: "CSTRING"}
-_PUNCT_CODES = {10: T.OBRACE, 11: T.CBRACE, 12: T.OPAREN, 13: T.CPAREN, 14: T.OBRACKET, 15: T.CBRACKET,
-                16: None, 17: None, 18: T.DOT, 19: T.COMMA, 20: T.SEMICOLON}
-_PUNCT_TEXT = {T.OBRACE: "{", T.CBRACE: "}", T.OPAREN: "(", T.CPAREN: ")", T.OBRACKET: "[",
-               T.CBRACKET: "]", T.DOT: ".", T.COMMA: ",", T.SEMICOLON: ";"}
+_KEYWORD_CODES = {
+    40: "WORD",
+    41: "DWORD",
+    42: "FLOAT",
+    43: "DOUBLE",
+    44: "CHAR",
+    45: "UCHAR",
+    46: "SWORD",
+    47: "SDWORD",
+    48: "VOID",
+    49: "STRING",
+    50: "UNICODE",
+    51: "CSTRING",
+}
+_PUNCT_CODES = {
+    10: T.OBRACE,
+    11: T.CBRACE,
+    12: T.OPAREN,
+    13: T.CPAREN,
+    14: T.OBRACKET,
+    15: T.CBRACKET,
+    16: None,
+    17: None,
+    18: T.DOT,
+    19: T.COMMA,
+    20: T.SEMICOLON,
+}
+_PUNCT_TEXT = {
+    T.OBRACE: "{",
+    T.CBRACE: "}",
+    T.OPAREN: "(",
+    T.CPAREN: ")",
+    T.OBRACKET: "[",
+    T.CBRACKET: "]",
+    T.DOT: ".",
+    T.COMMA: ",",
+    T.SEMICOLON: ";",
+}
 
 
 def guid_from_bytes(raw: bytes) -> str:
@@ -27,8 +59,9 @@ def guid_from_bytes(raw: bytes) -> str:
 class BinaryLexer:
     """Tokens from the binary encoding. Offsets in messages count from the file's first byte."""
 
-    def __init__(self, data: bytes, source: str = "", float_size: int = 32, start: int = 0,
-                 base: int = 0) -> None:
+    def __init__(
+        self, data: bytes, source: str = "", float_size: int = 32, start: int = 0, base: int = 0
+    ) -> None:
         self.data = data
         self.source = source
         self.pos = start
@@ -38,9 +71,13 @@ class BinaryLexer:
     def error(self, message: str, offset: int) -> XFileError:
         return XFileError(message, source=self.source, offset=offset + self.base)
 
-    def _need(self, pos: int, size: int, what: str) -> None:
+    def _need(self, pos: int, size: int, what: str, token: int | None = None) -> None:
+        """Raise unless ``size`` bytes follow ``pos``; the message points at the token's start."""
         if pos + size > len(self.data):
-            raise self.error(f"{what} truncated: needs {size} bytes, {len(self.data) - pos} remain", pos)
+            raise self.error(
+                f"{what} truncated: needs {size} bytes, {len(self.data) - pos} remain",
+                pos if token is None else token,
+            )
 
     def _list_header(self, pos: int) -> tuple[int, int, int] | None:
         """(code, count, byte size) of the integer or float list token at ``pos``, or None."""
@@ -87,8 +124,12 @@ class BinaryLexer:
         if available < 8:
             return None
         view = np.frombuffer(self.data, pair, available, self.pos)
-        same = ((view["ca"] == first[0]) & (view["na"] == first[1])
-                & (view["cb"] == second[0]) & (view["nb"] == second[1]))
+        same = (
+            (view["ca"] == first[0])
+            & (view["na"] == first[1])
+            & (view["cb"] == second[0])
+            & (view["nb"] == second[1])
+        )
         k = int(np.argmin(same)) if not same.all() else available
         if k < 8:
             return None
@@ -110,8 +151,8 @@ class BinaryLexer:
         if code == 1 or code == 2:  # NAME, STRING
             self._need(body, 4, "name length" if code == 1 else "string length")
             (count,) = struct.unpack_from("<I", data, body)
-            self._need(body + 4, count, "name" if code == 1 else "string")
-            text = data[body + 4:body + 4 + count].decode("latin-1")
+            self._need(body + 4, count, "name" if code == 1 else "string", pos)
+            text = data[body + 4 : body + 4 + count].decode("latin-1")
             end = body + 4 + count
             if code == 1:
                 self.pos = end
@@ -129,13 +170,13 @@ class BinaryLexer:
         if code == 5:  # GUID
             self._need(body, 16, "GUID")
             self.pos = body + 16
-            return (T.GUID, guid_from_bytes(data[body:body + 16]), pos)
+            return (T.GUID, guid_from_bytes(data[body : body + 16]), pos)
         if code == 6 or code == 7:  # INTEGER_LIST, FLOAT_LIST
             self._need(body, 4, "list length")
             (count,) = struct.unpack_from("<I", data, body)
             dtype = np.dtype("<u4") if code == 6 else self.float_dtype
             what = "integer list" if code == 6 else "float list"
-            self._need(body + 4, count * dtype.itemsize, what)
+            self._need(body + 4, count * dtype.itemsize, what, pos)
             values = np.frombuffer(data, dtype, count, body + 4)
             self.pos = body + 4 + count * dtype.itemsize
             return (T.NUMBERS, values, pos)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import XFileError
 from .model import (
     Animation,
     AnimationKey,
@@ -31,7 +32,6 @@ from .model import (
     VertexDuplicationIndices,
     VertexElement,
 )
-from .errors import XFileError
 from .templates import standard_registry
 from .tree import DataObject, Document, Reference, Rows
 
@@ -49,8 +49,10 @@ def member(obj: DataObject, name: str):
     values = list(obj.members.values())
     if name in names and names.index(name) < len(values):
         return values[names.index(name)]
-    raise XFileError(f"{obj.template} has no member {name!r}: its template declares "
-                     f"{', '.join(obj.members) or 'no members'}")
+    raise XFileError(
+        f"{obj.template} has no member {name!r}: its template declares "
+        f"{', '.join(obj.members) or 'no members'}"
+    )
 
 
 def faces_from_rows(rows: Rows) -> FaceList:
@@ -103,8 +105,9 @@ def _matrix(value) -> np.ndarray:
 class Decoder:
     def __init__(self, doc: Document) -> None:
         self.doc = doc
-        self.scene = Scene(version=doc.header.version, templates=list(doc.templates),
-                           warnings=list(doc.warnings))
+        self.scene = Scene(
+            version=doc.header.version, templates=list(doc.templates), warnings=list(doc.warnings)
+        )
         # Names are not unique across kinds (a Material and a Frame may share one), so keep all.
         self.by_name: dict[str, list[object]] = {}
         self.by_guid: dict[str, object] = {}
@@ -172,8 +175,10 @@ class Decoder:
         for aset in self.scene.animation_sets:
             for anim in aset.animations:
                 if anim.target and anim.target not in names:
-                    self.warn(f"animation {aset.name or ''}/{anim.name or ''} targets frame {anim.target!r}, "
-                              "which the file does not have")
+                    self.warn(
+                        f"animation {aset.name or ''}/{anim.name or ''} targets frame {anim.target!r}, "
+                        "which the file does not have"
+                    )
 
     # -- frames ----------------------------------------------------------------------------
     def frame(self, root: DataObject) -> Frame:
@@ -192,8 +197,10 @@ class Decoder:
                 if target is not None:
                     frame.meshes.append(target)
                 else:
-                    self.warn(f"frame {frame.name!r}: reference {{{child.name or child.guid}}} "
-                              "names no earlier mesh; ignored")
+                    self.warn(
+                        f"frame {frame.name!r}: reference {{{child.name or child.guid}}} "
+                        "names no earlier mesh; ignored"
+                    )
             elif child.is_a("FrameTransformMatrix"):
                 frame.matrix = _matrix(member(child, "frameMatrix"))
             elif child.is_a("Frame"):
@@ -211,7 +218,11 @@ class Decoder:
 
     # -- meshes ----------------------------------------------------------------------------
     def mesh(self, obj: DataObject) -> Mesh:
-        mesh = Mesh(name=obj.name, positions=_table(member(obj, "vertices"), 3), faces=self._faces(obj, member(obj, "faces")))
+        mesh = Mesh(
+            name=obj.name,
+            positions=_table(member(obj, "vertices"), 3),
+            faces=self._faces(obj, member(obj, "faces")),
+        )
         n_vertices, n_faces = len(mesh.positions), len(mesh.faces)
         self._check_indices(obj, mesh.faces.indices, n_vertices, "face", "vertices")
         for child in obj.children:
@@ -219,16 +230,24 @@ class Decoder:
                 self.warn(f"mesh {obj.name!r}: reference {{{child.name or child.guid}}} ignored")
                 continue
             if child.is_a("MeshNormals"):
-                normals = MeshNormals(_table(member(child, "normals"), 3), self._faces(child, member(child, "faceNormals")))
-                self._check_indices(child, normals.faces.indices, len(normals.vectors), "normal face", "normals")
+                normals = MeshNormals(
+                    _table(member(child, "normals"), 3), self._faces(child, member(child, "faceNormals"))
+                )
+                self._check_indices(
+                    child, normals.faces.indices, len(normals.vectors), "normal face", "normals"
+                )
                 if len(normals.faces) != n_faces or not np.array_equal(normals.faces.sizes, mesh.faces.sizes):
-                    self.warn(f"mesh {obj.name!r}: MeshNormals faces do not match the mesh faces; "
-                              "the normals are kept but an importer should not use them")
+                    self.warn(
+                        f"mesh {obj.name!r}: MeshNormals faces do not match the mesh faces; "
+                        "the normals are kept but an importer should not use them"
+                    )
                 mesh.normals = normals
             elif child.is_a("MeshTextureCoords"):
                 mesh.uvs = _table(member(child, "textureCoords"), 2)
                 if len(mesh.uvs) != n_vertices:
-                    self.warn(f"mesh {obj.name!r}: {len(mesh.uvs)} texture coordinates for {n_vertices} vertices")
+                    self.warn(
+                        f"mesh {obj.name!r}: {len(mesh.uvs)} texture coordinates for {n_vertices} vertices"
+                    )
             elif child.is_a("MeshVertexColors"):
                 table = _table(member(child, "vertexColors"), 5)
                 colors = VertexColors(table[:, 0].astype(np.int64), table[:, 1:5].copy())
@@ -237,22 +256,33 @@ class Decoder:
             elif child.is_a("MeshMaterialList"):
                 mesh.material_list = self.material_list(child, n_faces)
             elif child.is_a("XSkinMeshHeader"):
-                mesh.skin_header = SkinHeader(int(member(child, "nMaxSkinWeightsPerVertex")),
-                                              int(member(child, "nMaxSkinWeightsPerFace")), int(member(child, "nBones")))
+                mesh.skin_header = SkinHeader(
+                    int(member(child, "nMaxSkinWeightsPerVertex")),
+                    int(member(child, "nMaxSkinWeightsPerFace")),
+                    int(member(child, "nBones")),
+                )
             elif child.is_a("SkinWeights"):
-                weights = SkinWeights(bone=member(child, "transformNodeName"),
-                                      indices=np.asarray(member(child, "vertexIndices"), dtype=np.int64).ravel(),
-                                      weights=np.asarray(member(child, "weights"), dtype=np.float64).ravel(),
-                                      offset=_matrix(member(child, "matrixOffset")))
+                weights = SkinWeights(
+                    bone=member(child, "transformNodeName"),
+                    indices=np.asarray(member(child, "vertexIndices"), dtype=np.int64).ravel(),
+                    weights=np.asarray(member(child, "weights"), dtype=np.float64).ravel(),
+                    offset=_matrix(member(child, "matrixOffset")),
+                )
                 self._check_indices(child, weights.indices, n_vertices, "skin weight", "vertices")
                 mesh.skin_weights.append(weights)
             elif child.is_a("VertexDuplicationIndices"):
-                dup = VertexDuplicationIndices(int(member(child, "nOriginalVertices")),
-                                               np.asarray(member(child, "indices"), dtype=np.int64).ravel())
-                self._check_indices(child, dup.indices, max(n_vertices, dup.n_original), "duplication", "vertices")
+                dup = VertexDuplicationIndices(
+                    int(member(child, "nOriginalVertices")),
+                    np.asarray(member(child, "indices"), dtype=np.int64).ravel(),
+                )
+                self._check_indices(
+                    child, dup.indices, max(n_vertices, dup.n_original), "duplication", "vertices"
+                )
                 mesh.duplication_indices = dup
             elif child.is_a("DeclData"):
-                elements = [VertexElement(*(int(x) for x in row)) for row in _table(member(child, "Elements"), 4)]
+                elements = [
+                    VertexElement(*(int(x) for x in row)) for row in _table(member(child, "Elements"), 4)
+                ]
                 mesh.decl_data = DeclData(elements, _dwords(member(child, "data")))
             elif child.is_a("FVFData"):
                 mesh.fvf_data = FVFData(int(member(child, "dwFVF")), _dwords(member(child, "data")))
@@ -261,8 +291,10 @@ class Decoder:
             else:
                 mesh.extras.append(child)
         if mesh.skin_header and mesh.skin_header.n_bones != len(mesh.skin_weights):
-            self.warn(f"mesh {obj.name!r}: XSkinMeshHeader says {mesh.skin_header.n_bones} bones, "
-                      f"the mesh has {len(mesh.skin_weights)} SkinWeights")
+            self.warn(
+                f"mesh {obj.name!r}: XSkinMeshHeader says {mesh.skin_header.n_bones} bones, "
+                f"the mesh has {len(mesh.skin_weights)} SkinWeights"
+            )
         self.remember(obj, mesh)
         return mesh
 
@@ -277,25 +309,39 @@ class Decoder:
             raise self.error(obj, f"{what} index {bad} is out of range: there are {limit} {of}")
 
     def material_list(self, obj: DataObject, n_faces: int) -> MaterialList:
-        mlist = MaterialList(int(member(obj, "nMaterials")), np.asarray(member(obj, "faceIndexes"), dtype=np.int64).ravel())
+        mlist = MaterialList(
+            int(member(obj, "nMaterials")), np.asarray(member(obj, "faceIndexes"), dtype=np.int64).ravel()
+        )
         for child in obj.children:
             if isinstance(child, Reference):
                 mlist.materials.append(self.resolve(child, Material, obj))
             elif child.is_a("Material"):
                 mlist.materials.append(self.material(child))
         if len(mlist.face_indexes) > n_faces:
-            self.warn(f"material list {obj.name or ''}: {len(mlist.face_indexes)} face indexes for {n_faces} faces")
+            self.warn(
+                f"material list {obj.name or ''}: {len(mlist.face_indexes)} face indexes for {n_faces} faces"
+            )
         if len(mlist.materials) != mlist.n_materials:
-            self.warn(f"material list declares {mlist.n_materials} materials and holds {len(mlist.materials)}")
+            self.warn(
+                f"material list declares {mlist.n_materials} materials and holds {len(mlist.materials)}"
+            )
         limit = len(mlist.materials) if mlist.materials else mlist.n_materials
         if len(mlist.face_indexes) and limit and mlist.face_indexes.max() >= limit:
-            raise self.error(obj, f"material index {int(mlist.face_indexes.max())} is out of range: "
-                                  f"there are {limit} materials")
+            raise self.error(
+                obj,
+                f"material index {int(mlist.face_indexes.max())} is out of range: "
+                f"there are {limit} materials",
+            )
         return mlist
 
     def material(self, obj: DataObject) -> Material:
-        mat = Material(name=obj.name, face_color=_color(member(obj, "faceColor"), 4), power=float(member(obj, "power")),
-                       specular_color=_color(member(obj, "specularColor"), 3), emissive_color=_color(member(obj, "emissiveColor"), 3))
+        mat = Material(
+            name=obj.name,
+            face_color=_color(member(obj, "faceColor"), 4),
+            power=float(member(obj, "power")),
+            specular_color=_color(member(obj, "specularColor"), 3),
+            emissive_color=_color(member(obj, "emissiveColor"), 3),
+        )
         for child in obj.children:
             if isinstance(child, Reference):
                 continue
@@ -312,19 +358,35 @@ class Decoder:
         eff = EffectInstance(filename=member(obj, "EffectFilename"))
         for child in obj.child_objects():
             if child.is_a("EffectParamFloats"):
-                eff.params.append(EffectParam("floats", member(child, "ParamName"), np.asarray(member(child, "Floats"), dtype=np.float64)))
+                eff.params.append(
+                    EffectParam(
+                        "floats",
+                        member(child, "ParamName"),
+                        np.asarray(member(child, "Floats"), dtype=np.float64),
+                    )
+                )
             elif child.is_a("EffectParamString"):
                 eff.params.append(EffectParam("string", member(child, "ParamName"), member(child, "Value")))
             elif child.is_a("EffectParamDWord"):
-                eff.params.append(EffectParam("dword", member(child, "ParamName"), int(member(child, "Value"))))
+                eff.params.append(
+                    EffectParam("dword", member(child, "ParamName"), int(member(child, "Value")))
+                )
             else:
                 eff.extras.append(child)
         return eff
 
     def patch_mesh(self, obj: DataObject) -> PatchMesh:
-        patch = PatchMesh(name=obj.name, vertices=_table(member(obj, "vertices"), 3), patches=self._faces_generic(member(obj, "patches")))
+        patch = PatchMesh(
+            name=obj.name,
+            vertices=_table(member(obj, "vertices"), 3),
+            patches=self._faces_generic(member(obj, "patches")),
+        )
         if obj.is_a("PatchMesh9"):
-            patch.type, patch.degree, patch.basis = int(member(obj, "Type")), int(member(obj, "Degree")), int(member(obj, "Basis"))
+            patch.type, patch.degree, patch.basis = (
+                int(member(obj, "Type")),
+                int(member(obj, "Degree")),
+                int(member(obj, "Basis")),
+            )
         self._check_indices(obj, patch.patches.indices, len(patch.vertices), "patch control", "vertices")
         patch.extras = obj.child_objects()
         self.remember(obj, patch)
@@ -377,14 +439,18 @@ class Decoder:
                 raise self.error(obj, "keys hold different numbers of values")
             table = keys.table()
         else:
-            table = np.asarray([_struct_numbers(k) for k in keys], dtype=np.float64).reshape(n, -1) if n \
+            table = (
+                np.asarray([_struct_numbers(k) for k in keys], dtype=np.float64).reshape(n, -1)
+                if n
                 else np.zeros((0, 2))
+            )
         times = table[:, 0].astype(np.int64)
         values = np.asarray(table[:, 2:], dtype=np.float64)
         expected = _KEY_WIDTHS.get(key_type)
         if expected is None:
-            raise self.error(obj, f"unknown keyType {key_type} (expected 0 rotation, 1 scale, 2 position, "
-                                  "3 or 4 matrix)")
+            raise self.error(
+                obj, f"unknown keyType {key_type} (expected 0 rotation, 1 scale, 2 position, 3 or 4 matrix)"
+            )
         if n and values.shape[1] != expected:
             raise self.error(obj, f"keyType {key_type} keys need {expected} values, found {values.shape[1]}")
         return AnimationKey(key_type, times, values.reshape(n, expected))

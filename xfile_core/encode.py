@@ -99,7 +99,9 @@ class Encoder:
                 self.used_names.add(mesh.name)
         objects: list[DataObject] = []
         if scene.ticks_per_second is not None:
-            objects.append(DataObject("AnimTicksPerSecond", members={"AnimTicksPerSecond": int(scene.ticks_per_second)}))
+            objects.append(
+                DataObject("AnimTicksPerSecond", members={"AnimTicksPerSecond": int(scene.ticks_per_second)})
+            )
         for mat in scene.materials:
             objects.append(self.material(mat))
         for mesh in scene.meshes:
@@ -116,7 +118,9 @@ class Encoder:
             if template.name not in registry or template.name.lower() not in _STANDARD_NAMES:
                 registry.add(template)
         custom = [t for t in scene.templates if t.name.lower() not in _STANDARD_NAMES]
-        return Document(header=Header(version=scene.version), templates=custom, objects=objects, registry=registry)
+        return Document(
+            header=Header(version=scene.version), templates=custom, objects=objects, registry=registry
+        )
 
     # -- frames ----------------------------------------------------------------------------
     def frame(self, top: Frame) -> DataObject:
@@ -126,7 +130,9 @@ class Encoder:
         while stack:
             frame, obj = stack.pop()
             if frame.matrix is not None:
-                obj.children.append(DataObject("FrameTransformMatrix", members={"frameMatrix": _matrix(frame.matrix)}))
+                obj.children.append(
+                    DataObject("FrameTransformMatrix", members={"frameMatrix": _matrix(frame.matrix)})
+                )
             for mesh in frame.meshes:
                 obj.children.append(self.mesh_or_ref(mesh))
             for patch in frame.patch_meshes:
@@ -151,64 +157,144 @@ class Encoder:
 
     def mesh(self, mesh: Mesh, name: str | None) -> DataObject:
         positions = np.asarray(mesh.positions, dtype=np.float64).reshape(-1, 3)
-        obj = DataObject("Mesh", name=name, members={
-            "nVertices": len(positions), "vertices": Rows.uniform("Vector", positions),
-            "nFaces": len(mesh.faces), "faces": rows_from_faces(mesh.faces)})
+        obj = DataObject(
+            "Mesh",
+            name=name,
+            members={
+                "nVertices": len(positions),
+                "vertices": Rows.uniform("Vector", positions),
+                "nFaces": len(mesh.faces),
+                "faces": rows_from_faces(mesh.faces),
+            },
+        )
         kids = obj.children
         if mesh.normals is not None:
             vectors = np.asarray(mesh.normals.vectors, dtype=np.float64).reshape(-1, 3)
-            kids.append(DataObject("MeshNormals", members={
-                "nNormals": len(vectors), "normals": Rows.uniform("Vector", vectors),
-                "nFaceNormals": len(mesh.normals.faces), "faceNormals": rows_from_faces(mesh.normals.faces)}))
+            kids.append(
+                DataObject(
+                    "MeshNormals",
+                    members={
+                        "nNormals": len(vectors),
+                        "normals": Rows.uniform("Vector", vectors),
+                        "nFaceNormals": len(mesh.normals.faces),
+                        "faceNormals": rows_from_faces(mesh.normals.faces),
+                    },
+                )
+            )
         if mesh.uvs is not None:
             uvs = np.asarray(mesh.uvs, dtype=np.float64).reshape(-1, 2)
-            kids.append(DataObject("MeshTextureCoords", members={
-                "nTextureCoords": len(uvs), "textureCoords": Rows.uniform("Coords2d", uvs)}))
+            kids.append(
+                DataObject(
+                    "MeshTextureCoords",
+                    members={"nTextureCoords": len(uvs), "textureCoords": Rows.uniform("Coords2d", uvs)},
+                )
+            )
         if mesh.vertex_colors is not None:
             vc = mesh.vertex_colors
-            table = np.column_stack([np.asarray(vc.indices, dtype=np.float64),
-                                     np.asarray(vc.colors, dtype=np.float64).reshape(-1, 4)])
-            kids.append(DataObject("MeshVertexColors", members={
-                "nVertexColors": len(table), "vertexColors": Rows.uniform("IndexedColor", table)}))
+            table = np.column_stack(
+                [
+                    np.asarray(vc.indices, dtype=np.float64),
+                    np.asarray(vc.colors, dtype=np.float64).reshape(-1, 4),
+                ]
+            )
+            kids.append(
+                DataObject(
+                    "MeshVertexColors",
+                    members={
+                        "nVertexColors": len(table),
+                        "vertexColors": Rows.uniform("IndexedColor", table),
+                    },
+                )
+            )
         if mesh.material_list is not None:
             kids.append(self.material_list(mesh.material_list))
         if mesh.face_wraps is not None:
             wraps = np.asarray(mesh.face_wraps, dtype=np.int64).reshape(-1, 2)
-            kids.append(DataObject("MeshFaceWraps", members={
-                "nFaceWrapValues": len(wraps), "faceWrapValues": Rows.uniform("Boolean2d", wraps)}))
+            kids.append(
+                DataObject(
+                    "MeshFaceWraps",
+                    members={
+                        "nFaceWrapValues": len(wraps),
+                        "faceWrapValues": Rows.uniform("Boolean2d", wraps),
+                    },
+                )
+            )
         if mesh.duplication_indices is not None:
             dup = mesh.duplication_indices
-            kids.append(DataObject("VertexDuplicationIndices", members={
-                "nIndices": len(dup.indices), "nOriginalVertices": int(dup.n_original),
-                "indices": np.asarray(dup.indices, dtype=np.int64)}))
+            kids.append(
+                DataObject(
+                    "VertexDuplicationIndices",
+                    members={
+                        "nIndices": len(dup.indices),
+                        "nOriginalVertices": int(dup.n_original),
+                        "indices": np.asarray(dup.indices, dtype=np.int64),
+                    },
+                )
+            )
         if mesh.decl_data is not None:
             decl = mesh.decl_data
-            elements = np.asarray([[e.type, e.method, e.usage, e.usage_index] for e in decl.elements],
-                                  dtype=np.int64).reshape(-1, 4)
-            kids.append(DataObject("DeclData", members={
-                "nElements": len(elements), "Elements": Rows.uniform("VertexElement", elements),
-                "nDWords": len(decl.data), "data": np.asarray(decl.data, dtype=np.int64)}))
+            elements = np.asarray(
+                [[e.type, e.method, e.usage, e.usage_index] for e in decl.elements], dtype=np.int64
+            ).reshape(-1, 4)
+            kids.append(
+                DataObject(
+                    "DeclData",
+                    members={
+                        "nElements": len(elements),
+                        "Elements": Rows.uniform("VertexElement", elements),
+                        "nDWords": len(decl.data),
+                        "data": np.asarray(decl.data, dtype=np.int64),
+                    },
+                )
+            )
         if mesh.fvf_data is not None:
-            kids.append(DataObject("FVFData", members={
-                "dwFVF": int(mesh.fvf_data.fvf), "nDWords": len(mesh.fvf_data.data),
-                "data": np.asarray(mesh.fvf_data.data, dtype=np.int64)}))
+            kids.append(
+                DataObject(
+                    "FVFData",
+                    members={
+                        "dwFVF": int(mesh.fvf_data.fvf),
+                        "nDWords": len(mesh.fvf_data.data),
+                        "data": np.asarray(mesh.fvf_data.data, dtype=np.int64),
+                    },
+                )
+            )
         if mesh.skin_header is not None:
             h = mesh.skin_header
-            kids.append(DataObject("XSkinMeshHeader", members={
-                "nMaxSkinWeightsPerVertex": int(h.max_weights_per_vertex),
-                "nMaxSkinWeightsPerFace": int(h.max_weights_per_face), "nBones": int(h.n_bones)}))
+            kids.append(
+                DataObject(
+                    "XSkinMeshHeader",
+                    members={
+                        "nMaxSkinWeightsPerVertex": int(h.max_weights_per_vertex),
+                        "nMaxSkinWeightsPerFace": int(h.max_weights_per_face),
+                        "nBones": int(h.n_bones),
+                    },
+                )
+            )
         for sw in mesh.skin_weights:
-            kids.append(DataObject("SkinWeights", members={
-                "transformNodeName": sw.bone, "nWeights": len(sw.indices),
-                "vertexIndices": np.asarray(sw.indices, dtype=np.int64),
-                "weights": np.asarray(sw.weights, dtype=np.float64), "matrixOffset": _matrix(sw.offset)}))
+            kids.append(
+                DataObject(
+                    "SkinWeights",
+                    members={
+                        "transformNodeName": sw.bone,
+                        "nWeights": len(sw.indices),
+                        "vertexIndices": np.asarray(sw.indices, dtype=np.int64),
+                        "weights": np.asarray(sw.weights, dtype=np.float64),
+                        "matrixOffset": _matrix(sw.offset),
+                    },
+                )
+            )
         kids.extend(mesh.extras)
         return obj
 
     def material_list(self, mlist: MaterialList) -> DataObject:
-        obj = DataObject("MeshMaterialList", members={
-            "nMaterials": int(max(mlist.n_materials, len(mlist.materials))),
-            "nFaceIndexes": len(mlist.face_indexes), "faceIndexes": np.asarray(mlist.face_indexes, dtype=np.int64)})
+        obj = DataObject(
+            "MeshMaterialList",
+            members={
+                "nMaterials": int(max(mlist.n_materials, len(mlist.materials))),
+                "nFaceIndexes": len(mlist.face_indexes),
+                "faceIndexes": np.asarray(mlist.face_indexes, dtype=np.int64),
+            },
+        )
         for mat in mlist.materials:
             if id(mat) in self.written:
                 obj.children.append(Reference(name=self.written[id(mat)]))
@@ -220,9 +306,16 @@ class Encoder:
         name = self._name_for(mat, "Material")
         if name:
             self.written[id(mat)] = name
-        obj = DataObject("Material", name=name, members={
-            "faceColor": _struct(_RGBA, mat.face_color), "power": float(mat.power),
-            "specularColor": _struct(_RGB, mat.specular_color), "emissiveColor": _struct(_RGB, mat.emissive_color)})
+        obj = DataObject(
+            "Material",
+            name=name,
+            members={
+                "faceColor": _struct(_RGBA, mat.face_color),
+                "power": float(mat.power),
+                "specularColor": _struct(_RGB, mat.specular_color),
+                "emissiveColor": _struct(_RGB, mat.emissive_color),
+            },
+        )
         if mat.texture_filename is not None:
             obj.children.append(DataObject("TextureFilename", members={"filename": mat.texture_filename}))
         if mat.effect is not None:
@@ -235,12 +328,20 @@ class Encoder:
         for p in effect.params:
             if p.kind == "floats":
                 values = np.asarray(p.value, dtype=np.float64).ravel()
-                obj.children.append(DataObject("EffectParamFloats", members={
-                    "ParamName": p.name, "nFloats": len(values), "Floats": values}))
+                obj.children.append(
+                    DataObject(
+                        "EffectParamFloats",
+                        members={"ParamName": p.name, "nFloats": len(values), "Floats": values},
+                    )
+                )
             elif p.kind == "string":
-                obj.children.append(DataObject("EffectParamString", members={"ParamName": p.name, "Value": p.value}))
+                obj.children.append(
+                    DataObject("EffectParamString", members={"ParamName": p.name, "Value": p.value})
+                )
             else:
-                obj.children.append(DataObject("EffectParamDWord", members={"ParamName": p.name, "Value": int(p.value)}))
+                obj.children.append(
+                    DataObject("EffectParamDWord", members={"ParamName": p.name, "Value": int(p.value)})
+                )
         obj.children.extend(effect.extras)
         return obj
 
@@ -250,9 +351,19 @@ class Encoder:
         template = "PatchMesh"
         if patch.type is not None:
             template = "PatchMesh9"
-            members = {"Type": int(patch.type), "Degree": int(patch.degree or 0), "Basis": int(patch.basis or 0)}
-        members.update({"nVertices": len(vertices), "vertices": Rows.uniform("Vector", vertices),
-                        "nPatches": len(patch.patches), "patches": rows_from_faces(patch.patches, "Patch")})
+            members = {
+                "Type": int(patch.type),
+                "Degree": int(patch.degree or 0),
+                "Basis": int(patch.basis or 0),
+            }
+        members.update(
+            {
+                "nVertices": len(vertices),
+                "vertices": Rows.uniform("Vector", vertices),
+                "nPatches": len(patch.patches),
+                "patches": rows_from_faces(patch.patches, "Patch"),
+            }
+        )
         return DataObject(template, name=patch.name, members=members, children=list(patch.extras))
 
     # -- animation -------------------------------------------------------------------------
@@ -270,26 +381,36 @@ class Encoder:
             values = np.asarray(key.values, dtype=np.float64)
             n = len(values)
             values = values.reshape(n, -1)
-            table = np.column_stack([np.asarray(key.times, dtype=np.float64), np.full(n, values.shape[1]), values])
-            obj.children.append(DataObject("AnimationKey", members={
-                "keyType": int(key.key_type), "nKeys": n, "keys": Rows.uniform("TimedFloatKeys", table)}))
+            table = np.column_stack(
+                [np.asarray(key.times, dtype=np.float64), np.full(n, values.shape[1]), values]
+            )
+            obj.children.append(
+                DataObject(
+                    "AnimationKey",
+                    members={
+                        "keyType": int(key.key_type),
+                        "nKeys": n,
+                        "keys": Rows.uniform("TimedFloatKeys", table),
+                    },
+                )
+            )
         if anim.open_closed is not None or anim.position_quality is not None:
-            obj.children.append(DataObject("AnimationOptions", members={
-                "openclosed": int(anim.open_closed if anim.open_closed is not None else 1),
-                "positionquality": int(anim.position_quality if anim.position_quality is not None else 0)}))
+            obj.children.append(
+                DataObject(
+                    "AnimationOptions",
+                    members={
+                        "openclosed": int(anim.open_closed if anim.open_closed is not None else 1),
+                        "positionquality": int(
+                            anim.position_quality if anim.position_quality is not None else 0
+                        ),
+                    },
+                )
+            )
         obj.children.extend(anim.extras)
         return obj
 
 
-_STANDARD_NAMES = {t.lower() for t in (
-    "Header Vector Coords2d Matrix4x4 ColorRGBA ColorRGB IndexedColor Boolean Boolean2d MaterialWrap "
-    "TextureFilename Material MeshFace MeshFaceWraps MeshTextureCoords MeshMaterialList MeshNormals "
-    "MeshVertexColors Mesh FrameTransformMatrix Frame FloatKeys TimedFloatKeys AnimationKey AnimationOptions "
-    "Animation AnimationSet InlineData Url ProgressiveMesh Guid StringProperty PropertyBag ExternalVisual "
-    "RightHanded XSkinMeshHeader VertexDuplicationIndices SkinWeights FaceAdjacency AnimTicksPerSecond Patch "
-    "PatchMesh PatchMesh9 FVFData VertexElement DeclData EffectFloats EffectString EffectDWord "
-    "EffectParamFloats EffectParamString EffectParamDWord EffectInstance CompressedAnimationSet "
-    "PMAttributeRange PMVSplitRecord PMInfo").split()}
+_STANDARD_NAMES = frozenset(t.lower() for t in standard_registry().names())
 
 
 def encode_scene(scene: Scene) -> Document:

@@ -10,8 +10,15 @@ class XFileError(Exception):
     text, ``file: byte 0x1A4: ...`` for binary and compressed data.
     """
 
-    def __init__(self, message: str, *, source: str = "", line: int | None = None,
-                 column: int | None = None, offset: int | None = None) -> None:
+    def __init__(
+        self,
+        message: str,
+        *,
+        source: str = "",
+        line: int | None = None,
+        column: int | None = None,
+        offset: int | None = None,
+    ) -> None:
         self.reason = message
         self.source = source
         self.line = line
@@ -20,8 +27,9 @@ class XFileError(Exception):
         super().__init__(format_position(source, line, column, offset) + message)
 
 
-def format_position(source: str, line: int | None = None, column: int | None = None,
-                    offset: int | None = None) -> str:
+def format_position(
+    source: str, line: int | None = None, column: int | None = None, offset: int | None = None
+) -> str:
     """``'cube.x:12:5: '``, ``'cube.x: byte 0x1A4: '`` or ``'cube.x: '``."""
     prefix = source or "<data>"
     if line is not None:

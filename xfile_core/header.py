@@ -35,17 +35,21 @@ class Header:
 def parse_header(data: bytes, source: str = "") -> Header:
     """Parse and check the first 16 bytes."""
     if len(data) < HEADER_SIZE:
-        raise XFileError(f"expected a 16-byte 'xof ' header, found {len(data)} bytes", source=source, offset=0)
+        raise XFileError(
+            f"expected a 16-byte 'xof ' header, found {len(data)} bytes", source=source, offset=0
+        )
     if data[:4] != MAGIC:
-        raise XFileError(f"expected magic 'xof ', found {data[:4]!r}: not a DirectX .x file",
-                         source=source, offset=0)
+        raise XFileError(
+            f"expected magic 'xof ', found {data[:4]!r}: not a DirectX .x file", source=source, offset=0
+        )
     version = data[4:8].decode("latin-1")
     if version not in VERSIONS:
         raise XFileError(f"expected version 0302 or 0303, found {version!r}", source=source, offset=4)
     fmt = data[8:12].decode("latin-1").rstrip(" ")
     if fmt not in FORMATS:
-        raise XFileError(f"expected format 'txt ', 'bin ', 'tzip' or 'bzip', found {data[8:12]!r}",
-                         source=source, offset=8)
+        raise XFileError(
+            f"expected format 'txt ', 'bin ', 'tzip' or 'bzip', found {data[8:12]!r}", source=source, offset=8
+        )
     size = data[12:16]
     if size not in (b"0032", b"0064"):
         raise XFileError(f"expected float size 0032 or 0064, found {size!r}", source=source, offset=12)

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .tree import DataObject
     from .templates import Template
+    from .tree import DataObject
 
 
 def _f64(shape: tuple[int, ...] = (0,)) -> np.ndarray:

@@ -24,7 +24,9 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
     (total,) = struct.unpack_from("<I", data, start)
     expected = total - 16
     if expected < 0:
-        raise XFileError(f"compressed size field {total} is smaller than the header", source=source, offset=start)
+        raise XFileError(
+            f"compressed size field {total} is smaller than the header", source=source, offset=start
+        )
     pos = start + 4
     out = bytearray()
     previous = b""
@@ -32,35 +34,49 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
         if len(data) - pos < 6:
             raise XFileError("compressed block header truncated", source=source, offset=pos)
         raw_size, comp_size = struct.unpack_from("<HH", data, pos)
-        if data[pos + 4:pos + 6] != b"CK":
-            raise XFileError(f"expected 'CK' block signature, found {data[pos + 4:pos + 6]!r}",
-                             source=source, offset=pos + 4)
+        if data[pos + 4 : pos + 6] != b"CK":
+            raise XFileError(
+                f"expected 'CK' block signature, found {data[pos + 4 : pos + 6]!r}",
+                source=source,
+                offset=pos + 4,
+            )
         body_start, body_end = pos + 6, pos + 4 + comp_size
         if comp_size < 2 or body_end > len(data):
-            raise XFileError(f"compressed block of {comp_size} bytes runs past the end of the file",
-                             source=source, offset=pos + 2)
+            raise XFileError(
+                f"compressed block of {comp_size} bytes runs past the end of the file",
+                source=source,
+                offset=pos + 2,
+            )
         if raw_size == 0 and comp_size == 2:
             raise XFileError("empty compressed block", source=source, offset=pos)
         try:
             inflater = zlib.decompressobj(-15, zdict=previous) if previous else zlib.decompressobj(-15)
             block = inflater.decompress(data[body_start:body_end], BLOCK_SIZE + 1)
             if not inflater.eof:
-                raise XFileError("compressed block does not end its deflate stream",
-                                 source=source, offset=body_start)
+                raise XFileError(
+                    "compressed block does not end its deflate stream", source=source, offset=body_start
+                )
         except zlib.error as exc:
             raise XFileError(f"broken compressed block: {exc}", source=source, offset=body_start) from None
         if len(block) != raw_size:
-            raise XFileError(f"compressed block inflates to {len(block)} bytes, its header says {raw_size}",
-                             source=source, offset=pos)
+            raise XFileError(
+                f"compressed block inflates to {len(block)} bytes, its header says {raw_size}",
+                source=source,
+                offset=pos,
+            )
         out += block
         if len(out) > expected:
-            raise XFileError(f"compressed data is larger than the declared {expected} bytes",
-                             source=source, offset=pos)
+            raise XFileError(
+                f"compressed data is larger than the declared {expected} bytes", source=source, offset=pos
+            )
         previous = block[-_MAX_WINDOW:]
         pos = body_end
     if len(out) != expected:
-        raise XFileError(f"compressed data inflates to {len(out)} bytes, the file declares {expected}",
-                         source=source, offset=start)
+        raise XFileError(
+            f"compressed data inflates to {len(out)} bytes, the file declares {expected}",
+            source=source,
+            offset=start,
+        )
     return bytes(out)
 
 
@@ -69,7 +85,7 @@ def compress(payload: bytes, level: int = 6) -> bytes:
     parts = [struct.pack("<I", len(payload) + 16)]
     previous = b""
     for begin in range(0, len(payload), BLOCK_SIZE):
-        block = payload[begin:begin + BLOCK_SIZE]
+        block = payload[begin : begin + BLOCK_SIZE]
         if previous:
             deflater = zlib.compressobj(level, zlib.DEFLATED, -15, zdict=previous)
         else:

@@ -103,7 +103,7 @@ class Parser:
             else:
                 self._fill()
         if len(self.buf) - self.bufpos < n and self.segments:
-            parts = [self.buf[self.bufpos:]]
+            parts = [self.buf[self.bufpos :]]
             have = len(parts[0])
             while self.segments and have < n:
                 seg = self.segments.pop(0)
@@ -114,7 +114,7 @@ class Parser:
             else:
                 self.buf = np.concatenate([p.astype(np.float64) for p in parts])
             self.bufpos = 0
-        return self.buf[self.bufpos:]
+        return self.buf[self.bufpos :]
 
     def take(self, n: int, what: str) -> np.ndarray:
         """The next ``n`` numbers; a count larger than what follows is an error, not an allocation."""
@@ -128,8 +128,9 @@ class Parser:
 
     def take_string(self, what: str) -> str:
         if self.numbers_left():
-            raise self.error(f"expected a string for {what}, found number {self.buf[self.bufpos]:g}",
-                             self.buf_offset)
+            raise self.error(
+                f"expected a string for {what}, found number {self.buf[self.bufpos]:g}", self.buf_offset
+            )
         self.skip_separators()
         if self.tok[0] != T.STRING:
             raise self.error(f"expected a string for {what}, found {T.describe(self.tok)}")
@@ -149,8 +150,9 @@ class Parser:
         self.expect(T.CBRACE, f"to close template {name}")
         template.depth = 1 + max((m.ref.depth for m in template.members if m.ref), default=0)
         if template.depth > MAX_TEMPLATE_DEPTH:
-            raise self.error(f"template {name} nests structs {template.depth} deep (at most "
-                             f"{MAX_TEMPLATE_DEPTH})")
+            raise self.error(
+                f"template {name} nests structs {template.depth} deep (at most {MAX_TEMPLATE_DEPTH})"
+            )
         return template
 
     def _template_member(self, template: Template) -> Member:
@@ -165,8 +167,10 @@ class Parser:
         if type_name not in PRIMITIVES:
             ref = self.registry.get(type_name)
             if ref is None or ref.name.lower() == template.name.lower():
-                raise self.error(f"template {template.name}: member type {type_name!r} is not a declared "
-                                 f"template", type_tok[2])
+                raise self.error(
+                    f"template {template.name}: member type {type_name!r} is not a declared template",
+                    type_tok[2],
+                )
         name = self.expect(T.NAME, f"for a member name in template {template.name}")[1]
         dims: list[int | str] = []
         while self.tok[0] == T.OBRACKET:
@@ -176,12 +180,15 @@ class Parser:
             elif self.tok[0] == T.NAME:
                 ref_name = self.advance()[1]
                 if not any(m.name == ref_name for m in template.members):
-                    raise self.error(f"template {template.name}: array {name} is sized by {ref_name!r}, "
-                                     f"which is not an earlier member")
+                    raise self.error(
+                        f"template {template.name}: array {name} is sized by {ref_name!r}, "
+                        f"which is not an earlier member"
+                    )
                 dims.append(ref_name)
             else:
-                raise self.error(f"expected an array size in template {template.name}, "
-                                 f"found {T.describe(self.tok)}")
+                raise self.error(
+                    f"expected an array size in template {template.name}, found {T.describe(self.tok)}"
+                )
             self.expect(T.CBRACKET, f"after the size of {template.name}.{name}")
         if is_array and not dims:
             raise self.error(f"template {template.name}: array {name} has no size")
@@ -275,7 +282,7 @@ class Parser:
         if first >= 0:
             avail = self.contiguous(n * width)
             if n * width <= len(avail):
-                counts = avail[layout.count_at:n * width:width]
+                counts = avail[layout.count_at : n * width : width]
                 if len(counts) == n and np.all(counts == first):
                     return Rows.of_width(template.name, self.take(n * width, what), width)
         avail = self.contiguous(self.numbers_left())
@@ -300,8 +307,10 @@ class Parser:
             if not stack:
                 if kind == T.EOF_:
                     for name, (first, count) in self.skipped.items():
-                        doc.warnings.append(self._where(first) + f"undeclared template {name!r}: "
-                                            f"{count} object{'s' if count > 1 else ''} skipped")
+                        doc.warnings.append(
+                            self._where(first) + f"undeclared template {name!r}: "
+                            f"{count} object{'s' if count > 1 else ''} skipped"
+                        )
                     return
                 if kind == T.TEMPLATE:
                     template = self.parse_template()
@@ -329,11 +338,14 @@ class Parser:
                 self.advance()
             elif kind == T.EOF_:
                 label = f"{obj.template} {obj.name}" if obj.name else obj.template
-                raise self.error(f"expected '}}' to close {label} opened at {self._where(obj.offset).rstrip(': ')}")
+                raise self.error(
+                    f"expected '}}' to close {label} opened at {self._where(obj.offset).rstrip(': ')}"
+                )
             else:
                 label = f"{obj.template} {obj.name or ''}".strip()
-                raise self.error(f"expected '}}', a child object or a reference in {label}, "
-                                 f"found {T.describe(self.tok)}")
+                raise self.error(
+                    f"expected '}}', a child object or a reference in {label}, found {T.describe(self.tok)}"
+                )
 
     def _where(self, offset: int) -> str:
         return self.lex.error("", offset).args[0]
@@ -345,7 +357,7 @@ class Parser:
         if self.tok[0] in (T.NAME, T.STRING, T.TYPE):
             name = self.advance()[1] or None  # binary writers emit empty NAME tokens for unnamed objects
         elif self.tok[0] == T.NUMBERS and len(self.tok[1]) == 1 and self.lex.__class__ is TextLexer:
-            raw = self.lex.data[self.tok[2]:self.lex.pos].decode("latin-1").strip(" \t\r\n;,")
+            raw = self.lex.data[self.tok[2] : self.lex.pos].decode("latin-1").strip(" \t\r\n;,")
             self.advance()
             name = raw
         self.expect(T.OBRACE, f"after {template_name}{' ' + name if name else ''}")
@@ -359,8 +371,11 @@ class Parser:
         obj = DataObject(template=template_name, name=name, guid=guid, offset=start)
         obj.members = self.parse_members(template, f"{template_name} {name}" if name else template_name)
         if self.numbers_left():
-            raise self.error(f"{self.numbers_left()} numbers left over after the members of {template_name}"
-                             f"{' ' + name if name else ''}", self.buf_offset)
+            raise self.error(
+                f"{self.numbers_left()} numbers left over after the members of {template_name}"
+                f"{' ' + name if name else ''}",
+                self.buf_offset,
+            )
         siblings.append(obj)
         stack.append((obj, template))
 
@@ -415,8 +430,9 @@ def _layout_of(template: Template) -> _Layout | None:
             return None
         if member.ref is not None:
             sub = _layout_of(member.ref)
-            if sub is None or member.dims and (sub.count_at is not None or any(isinstance(d, str)
-                                                                              for d in member.dims)):
+            if sub is None or (
+                member.dims and (sub.count_at is not None or any(isinstance(d, str) for d in member.dims))
+            ):
                 return None
             if sub.count_at is not None:
                 if count_at is not None:

@@ -7,8 +7,8 @@ import os
 from .binary_lexer import BinaryLexer
 from .errors import XFileError
 from .header import HEADER_SIZE, parse_header
-from .mszip import decompress
 from .model import Scene
+from .mszip import decompress
 from .parser import Parser
 from .templates import standard_registry
 from .text_lexer import TextLexer
@@ -35,7 +35,9 @@ def read_tree_bytes(data: bytes, source: str = "") -> Document:
         raise XFileError("data needs more memory than is available", source=source) from None
     special = getattr(lexer, "special_numbers", 0)
     if special:
-        doc.warnings.append(f"{source or '<data>'}: {special} MSVC special values (1.#QNAN0, 1.#IND00) read as 0")
+        doc.warnings.append(
+            f"{source or '<data>'}: {special} MSVC special values (1.#QNAN0, 1.#IND00) read as 0"
+        )
     return doc
 
 

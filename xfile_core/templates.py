@@ -58,6 +58,10 @@ class TemplateRegistry:
     def __contains__(self, name: str) -> bool:
         return name.lower() in self._by_name
 
+    def names(self) -> list[str]:
+        """Every registered template name, as declared."""
+        return [t.name for t in self._by_name.values()]
+
     def copy(self) -> TemplateRegistry:
         other = TemplateRegistry()
         other._by_name = dict(self._by_name)
@@ -100,7 +104,8 @@ template MaterialWrap {{ <4885AE60-78E8{_B}> Boolean u; Boolean v; }}
 template TextureFilename {{ <A42790E1-7810{_B}> STRING filename; }}
 template Material {{ <3D82AB4D{_A}> ColorRGBA faceColor; FLOAT power; ColorRGB specularColor;
   ColorRGB emissiveColor; [...] }}
-template MeshFace {{ <3D82AB5F{_A}> DWORD nFaceVertexIndices; array DWORD faceVertexIndices[nFaceVertexIndices]; }}
+template MeshFace {{ <3D82AB5F{_A}>
+  DWORD nFaceVertexIndices; array DWORD faceVertexIndices[nFaceVertexIndices]; }}
 template MeshFaceWraps {{ <ED1EC5C0-C0A8-11D0-941C-0080C80CFA7B> DWORD nFaceWrapValues;
   array Boolean2d faceWrapValues[nFaceWrapValues]; }}
 template MeshTextureCoords {{ <F6F23F40-7686{_B}> DWORD nTextureCoords;
@@ -135,15 +140,18 @@ template VertexDuplicationIndices {{ <B8D65549-D7C9-4995-89CF-53A9A8B031E3> DWOR
   DWORD nOriginalVertices; array DWORD indices[nIndices]; }}
 template SkinWeights {{ <6F0D123B-BAD2-4167-A0D0-80224F25FABB> STRING transformNodeName; DWORD nWeights;
   array DWORD vertexIndices[nWeights]; array FLOAT weights[nWeights]; Matrix4x4 matrixOffset; }}
-template FaceAdjacency {{ <A64C844A-E282-4756-8B80-250CDE04398C> DWORD nIndices; array DWORD indices[nIndices]; }}
+template FaceAdjacency {{ <A64C844A-E282-4756-8B80-250CDE04398C>
+  DWORD nIndices; array DWORD indices[nIndices]; }}
 template AnimTicksPerSecond {{ <9E415A43-7BA6-4A73-8743-B73D47E88476> DWORD AnimTicksPerSecond; }}
 template Patch {{ <A3EB5D44-FC22-429D-9AFB-3221CB9719A6> DWORD nControlIndices;
   array DWORD controlIndices[nControlIndices]; }}
-template PatchMesh {{ <D02C95CC-EDBA-4305-9B5D-1820D7704BBF> DWORD nVertices; array Vector vertices[nVertices];
+template PatchMesh {{ <D02C95CC-EDBA-4305-9B5D-1820D7704BBF>
+  DWORD nVertices; array Vector vertices[nVertices];
   DWORD nPatches; array Patch patches[nPatches]; [...] }}
 template PatchMesh9 {{ <B9EC94E1-B9A6-4251-BA18-94893F02C0EA> DWORD Type; DWORD Degree; DWORD Basis;
   DWORD nVertices; array Vector vertices[nVertices]; DWORD nPatches; array Patch patches[nPatches]; [...] }}
-template FVFData {{ <B6E70A0E-8EF9-4E83-94AD-ECC8B0C04897> DWORD dwFVF; DWORD nDWords; array DWORD data[nDWords]; }}
+template FVFData {{ <B6E70A0E-8EF9-4E83-94AD-ECC8B0C04897>
+  DWORD dwFVF; DWORD nDWords; array DWORD data[nDWords]; }}
 template VertexElement {{ <F752461C-1E23-48F6-B9F8-8350850F336F> DWORD Type; DWORD Method; DWORD Usage;
   DWORD UsageIndex; }}
 template DeclData {{ <BF22E553-292C-4781-9FEA-62BD554BDD93> DWORD nElements;
@@ -160,7 +168,8 @@ template CompressedAnimationSet {{ <7F9B00B3-F125-4890-876E-1C42BF697C4D> DWORD 
   FLOAT TicksPerSec; DWORD PlaybackType; DWORD BufferLength; array DWORD CompressedData[BufferLength]; }}
 template PMAttributeRange {{ <917E0427-C61E-4A14-9C64-AFE65F9E9844> DWORD iFaceOffset; DWORD nFacesMin;
   DWORD nFacesMax; DWORD iVertexOffset; DWORD nVerticesMin; DWORD nVerticesMax; }}
-template PMVSplitRecord {{ <574CCC14-F0B3-4333-822D-93E8A8A08E4C> DWORD iFaceCLW; DWORD iVlrOffset; DWORD iCode; }}
+template PMVSplitRecord {{ <574CCC14-F0B3-4333-822D-93E8A8A08E4C>
+  DWORD iFaceCLW; DWORD iVlrOffset; DWORD iCode; }}
 template PMInfo {{ <B6C3E656-EC8B-4B92-9B62-681659522947> DWORD nAttributes;
   array PMAttributeRange attributeRanges[nAttributes]; DWORD nMaxValence; DWORD nMinLogicalVertices;
   DWORD nMaxLogicalVertices; DWORD nVSplits; array PMVSplitRecord splitRecords[nVSplits];

@@ -26,8 +26,23 @@ _SPECIAL_TAIL = re.compile(rb"#(?:QNAN|SNAN|IND|INF)\d*")
 _RUN_BYTES = b"0123456789.eE+-;, \t\r\n"
 _SEPARATORS_TO_SPACE = bytes.maketrans(b";,", b"  ")
 _NAME_BYTES = frozenset(b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_")
-_KEYWORDS = {"WORD", "DWORD", "FLOAT", "DOUBLE", "CHAR", "UCHAR", "SWORD", "SDWORD", "VOID", "STRING",
-             "UNICODE", "CSTRING", "BYTE", "ULONGLONG", "LPSTR"}
+_KEYWORDS = {
+    "WORD",
+    "DWORD",
+    "FLOAT",
+    "DOUBLE",
+    "CHAR",
+    "UCHAR",
+    "SWORD",
+    "SDWORD",
+    "VOID",
+    "STRING",
+    "UNICODE",
+    "CSTRING",
+    "BYTE",
+    "ULONGLONG",
+    "LPSTR",
+}
 
 
 def _fromstring(text: bytes, dtype) -> np.ndarray | None:
@@ -70,7 +85,7 @@ class TextLexer:
         if pos >= len(data):
             self.pos = pos
             return (T.EOF_, None, pos)
-        c = data[pos:pos + 1]
+        c = data[pos : pos + 1]
         if _NUMBER_START.match(data, pos):
             tok = self._numbers(pos)
             if tok is not None:
@@ -84,7 +99,7 @@ class TextLexer:
             if end < 0:
                 raise self.error("string is not closed: expected '\"' before the end of the data", pos)
             self.pos = end + 1
-            return (T.STRING, data[pos + 1:end].decode("latin-1"), pos)
+            return (T.STRING, data[pos + 1 : end].decode("latin-1"), pos)
         if c == b"<":
             m = _GUID.match(data, pos)
             if not m:
@@ -146,7 +161,7 @@ class TextLexer:
             return limit
         body = chunk.rstrip(b" \t\r\n")
         cut = max(body.rfind(c) for c in (b" ", b"\t", b"\r", b"\n", b";", b","))
-        if cut >= 0 and not body[:cut + 1].translate(None, _RUN_BYTES):
+        if cut >= 0 and not body[: cut + 1].translate(None, _RUN_BYTES):
             return pos + cut + 1  # numbers, then the name of a child object
         m = _RUN_END.search(data, pos)
         return m.start() if m else len(data)
@@ -174,6 +189,7 @@ class TextLexer:
         for piece in re.finditer(rb"[^ \t\r\n;,]+", run):
             if not _NUMBER.fullmatch(piece.group()):
                 offset = piece.start()
-                raise self.error(f"expected a number, found {piece.group()[:20].decode('latin-1')!r}",
-                                 pos + offset)
+                raise self.error(
+                    f"expected a number, found {piece.group()[:20].decode('latin-1')!r}", pos + offset
+                )
         raise self.error("malformed numbers", pos)

@@ -13,14 +13,38 @@ DOT, COMMA, SEMICOLON = 18, 19, 20
 TEMPLATE, ARRAY, TYPE = 31, 52, 40  # TYPE: a primitive type keyword, value is its upper-case name
 EOF_ = 0
 
-PUNCTUATION = {b"{": OBRACE, b"}": CBRACE, b"(": OPAREN, b")": CPAREN, b"[": OBRACKET, b"]": CBRACKET,
-               b".": DOT, b",": COMMA, b";": SEMICOLON}
+PUNCTUATION = {
+    b"{": OBRACE,
+    b"}": CBRACE,
+    b"(": OPAREN,
+    b")": CPAREN,
+    b"[": OBRACKET,
+    b"]": CBRACKET,
+    b".": DOT,
+    b",": COMMA,
+    b";": SEMICOLON,
+}
 SEPARATORS = frozenset({COMMA, SEMICOLON})
 
-NAMES = {NAME: "a name", STRING: "a string", GUID: "a GUID", NUMBERS: "a number", OBRACE: "'{'",
-         CBRACE: "'}'", OPAREN: "'('", CPAREN: "')'", OBRACKET: "'['", CBRACKET: "']'", DOT: "'.'",
-         COMMA: "','", SEMICOLON: "';'", TEMPLATE: "'template'", ARRAY: "'array'", TYPE: "a type keyword",
-         EOF_: "the end of the data"}
+NAMES = {
+    NAME: "a name",
+    STRING: "a string",
+    GUID: "a GUID",
+    NUMBERS: "a number",
+    OBRACE: "'{'",
+    CBRACE: "'}'",
+    OPAREN: "'('",
+    CPAREN: "')'",
+    OBRACKET: "'['",
+    CBRACKET: "']'",
+    DOT: "'.'",
+    COMMA: "','",
+    SEMICOLON: "';'",
+    TEMPLATE: "'template'",
+    ARRAY: "'array'",
+    TYPE: "a type keyword",
+    EOF_: "the end of the data",
+}
 
 
 def describe(token: tuple) -> str:

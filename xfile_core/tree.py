@@ -13,8 +13,9 @@ Member values:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +93,9 @@ class DataObject:
         return self.template.lower() == template.lower()
 
     def child_objects(self, template: str | None = None) -> list[DataObject]:
-        return [c for c in self.children if isinstance(c, DataObject) and (template is None or c.is_a(template))]
+        return [
+            c for c in self.children if isinstance(c, DataObject) and (template is None or c.is_a(template))
+        ]
 
 
 @dataclass

@@ -9,6 +9,7 @@ Binary merges consecutive numbers into integer and float lists (FORMAT.md §3).
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 import struct
@@ -20,7 +21,15 @@ from .errors import XFileError
 from .header import FLOAT_SIZES, FORMATS, VERSIONS, Header
 from .model import Scene
 from .mszip import compress
-from .templates import FLOAT_TYPES, INT_TYPES, STRING_TYPES, Member, Template, TemplateRegistry, standard_registry
+from .templates import (
+    FLOAT_TYPES,
+    INT_TYPES,
+    STRING_TYPES,
+    Member,
+    Template,
+    TemplateRegistry,
+    standard_registry,
+)
 from .tree import DataObject, Document, Reference, Rows
 
 __all__ = ["FORMATS", "write_bytes", "write_file", "write_tree", "write_tree_bytes"]
@@ -143,8 +152,12 @@ class _TextWriter:
                 self.out.append(pad + "}\n")
                 continue
             if isinstance(item, Reference):
-                self.out.append(pad + "{ " + " ".join(
-                    x for x in (item.name, f"<{item.guid}>" if item.guid else None) if x) + " }\n")
+                self.out.append(
+                    pad
+                    + "{ "
+                    + " ".join(x for x in (item.name, f"<{item.guid}>" if item.guid else None) if x)
+                    + " }\n"
+                )
                 continue
             obj: DataObject = item
             template = self.registry.get(obj.template)
@@ -163,13 +176,15 @@ class _TextWriter:
     def members(self, template: Template, values: dict, pad: str, obj: DataObject) -> None:
         vals = list(values.values())
         for member, value in zip(template.members, vals, strict=False):
-            self.out.append(pad + self.value(member, value, f"{obj.template}.{member.name}") + "\n")
+            text = self.value(member, value, f"{obj.template}.{member.name}")
+            if text:
+                self.out.append(pad + text + "\n")
 
     def value(self, member: Member, value, what: str) -> str:
         kind = member.type
         if not member.dims:
             if kind in INT_TYPES:
-                return "%d;" % int(value)
+                return f"{int(value)};"
             if kind in FLOAT_TYPES:
                 _check_finite(np.asarray([value], dtype=np.float64), what)
                 return self.float_fmt % value + ";"
@@ -188,8 +203,10 @@ class _TextWriter:
                 arr = arr.astype(np.int64)
                 leaf = "%d"
             if len(arr) == 0:
-                return ";"
+                return ""  # nothing to terminate; Assimp rejects a lone ';' here
             return ((leaf + ",") * (len(arr) - 1) + leaf) % tuple(arr.tolist()) + ";"
+        if not len(value):
+            return ""
         if kind in STRING_TYPES:
             return ",".join(self.string(s, what) for s in value) + ";"
         if isinstance(value, Rows):
@@ -232,13 +249,27 @@ def _text_payload(doc: Document, registry: TemplateRegistry, float_size: int) ->
     try:
         return "".join(writer.out).encode("latin-1")
     except UnicodeEncodeError as exc:
-        raise XFileError(f"text cannot be encoded as Latin-1: {exc.object[exc.start:exc.end]!r}") from None
+        raise XFileError(f"text cannot be encoded as Latin-1: {exc.object[exc.start : exc.end]!r}") from None
 
 
 # -- binary --------------------------------------------------------------------------------------
-_TYPE_CODES = {"WORD": 40, "DWORD": 41, "FLOAT": 42, "DOUBLE": 43, "CHAR": 44, "UCHAR": 45, "SWORD": 46,
-               "SDWORD": 47, "VOID": 48, "STRING": 49, "LPSTR": 49, "UNICODE": 50, "CSTRING": 51,
-               "BYTE": 45, "ULONGLONG": 41}
+_TYPE_CODES = {
+    "WORD": 40,
+    "DWORD": 41,
+    "FLOAT": 42,
+    "DOUBLE": 43,
+    "CHAR": 44,
+    "UCHAR": 45,
+    "SWORD": 46,
+    "SDWORD": 47,
+    "VOID": 48,
+    "STRING": 49,
+    "LPSTR": 49,
+    "UNICODE": 50,
+    "CSTRING": 51,
+    "BYTE": 45,
+    "ULONGLONG": 41,
+}
 
 
 def _guid_bytes(guid: str) -> bytes:
@@ -375,7 +406,7 @@ class _BinaryWriter:
             _check_finite(arr, what)
             self.numbers("f", arr)
         elif kind in STRING_TYPES:
-            for text in (value if member.dims else [value]):
+            for text in value if member.dims else [value]:
                 self.string(text)
         elif kind == "VOID":
             return
@@ -404,7 +435,7 @@ class _BinaryWriter:
             return
         cuts = np.flatnonzero(np.diff(mask.astype(np.int8))) + 1
         bounds = [0, *cuts.tolist(), len(flat)]
-        for a, b in zip(bounds[:-1], bounds[1:], strict=False):
+        for a, b in itertools.pairwise(bounds):
             self.numbers("f" if mask[a] else "i", flat[a:b])
 
 

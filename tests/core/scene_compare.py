@@ -25,8 +25,11 @@ def _diff(a, b, atol, path, out, seen) -> None:
         a_arr, b_arr = np.asarray(a), np.asarray(b)
         if a_arr.shape != b_arr.shape:
             out.append(f"{path}: shape {a_arr.shape} != {b_arr.shape}")
-        elif a_arr.size and a_arr.dtype.kind in "fiu" and not np.allclose(a_arr.astype(float), b_arr.astype(float),
-                                                                          atol=atol[0], rtol=atol[1]):
+        elif (
+            a_arr.size
+            and a_arr.dtype.kind in "fiu"
+            and not np.allclose(a_arr.astype(float), b_arr.astype(float), atol=atol[0], rtol=atol[1])
+        ):
             worst = np.abs(a_arr.astype(float) - b_arr.astype(float)).max()
             out.append(f"{path}: values differ by up to {worst:g}")
         return

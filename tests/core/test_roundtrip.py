@@ -85,24 +85,37 @@ coords = st.floats(-1000, 1000, allow_nan=False, width=32)
 @st.composite
 def meshes(draw):
     n_vertices = draw(st.integers(3, 12))
-    positions = np.array(draw(st.lists(st.tuples(coords, coords, coords), min_size=n_vertices,
-                                       max_size=n_vertices)), dtype=np.float64)
+    positions = np.array(
+        draw(st.lists(st.tuples(coords, coords, coords), min_size=n_vertices, max_size=n_vertices)),
+        dtype=np.float64,
+    )
     sizes = draw(st.lists(st.integers(3, 6), min_size=1, max_size=8))
     indices = draw(st.lists(st.integers(0, n_vertices - 1), min_size=sum(sizes), max_size=sum(sizes)))
     faces = FaceList(np.array(sizes, dtype=np.int64), np.array(indices, dtype=np.int64))
     mesh = Mesh(name=draw(st.one_of(st.none(), names)), positions=positions, faces=faces)
     if draw(st.booleans()):
         vectors = np.array(draw(st.lists(st.tuples(coords, coords, coords), min_size=1, max_size=4)))
-        normal_indices = draw(st.lists(st.integers(0, len(vectors) - 1), min_size=sum(sizes), max_size=sum(sizes)))
+        normal_indices = draw(
+            st.lists(st.integers(0, len(vectors) - 1), min_size=sum(sizes), max_size=sum(sizes))
+        )
         mesh.normals = MeshNormals(vectors, FaceList(faces.sizes.copy(), np.array(normal_indices)))
     if draw(st.booleans()):
-        mesh.uvs = np.array(draw(st.lists(st.tuples(coords, coords), min_size=n_vertices, max_size=n_vertices)))
+        mesh.uvs = np.array(
+            draw(st.lists(st.tuples(coords, coords), min_size=n_vertices, max_size=n_vertices))
+        )
     if draw(st.booleans()):
         n_mat = draw(st.integers(1, 3))
-        mats = [Material(name=None, face_color=np.array(draw(st.tuples(*[st.floats(0, 1)] * 4))),
-                         power=draw(st.floats(0, 100)), texture_filename=draw(st.one_of(
-                             st.none(), st.from_regex(r"[a-z\\/ ._-]{1,20}", fullmatch=True))))
-                for _ in range(n_mat)]
+        mats = [
+            Material(
+                name=None,
+                face_color=np.array(draw(st.tuples(*[st.floats(0, 1)] * 4))),
+                power=draw(st.floats(0, 100)),
+                texture_filename=draw(
+                    st.one_of(st.none(), st.from_regex(r"[a-z\\/ ._-]{1,20}", fullmatch=True))
+                ),
+            )
+            for _ in range(n_mat)
+        ]
         per_face = draw(st.lists(st.integers(0, n_mat - 1), min_size=len(sizes), max_size=len(sizes)))
         mesh.material_list = MaterialList(n_mat, np.array(per_face), mats)
     return mesh
@@ -121,8 +134,11 @@ def scenes(draw):
 
     frames = []
     for _ in range(draw(st.integers(0, 4))):
-        matrix = np.array(draw(st.lists(coords, min_size=16, max_size=16))).reshape(4, 4) if draw(
-            st.booleans()) else None
+        matrix = (
+            np.array(draw(st.lists(coords, min_size=16, max_size=16))).reshape(4, 4)
+            if draw(st.booleans())
+            else None
+        )
         frame = Frame(name=unique(draw(st.one_of(st.none(), names))), matrix=matrix)
         frame.meshes = [draw(meshes()) for _ in range(draw(st.integers(0, 2)))]
         parent = draw(st.sampled_from(frames)) if frames and draw(st.booleans()) else None
@@ -139,8 +155,9 @@ def scenes(draw):
             n = draw(st.integers(1, 5))
             times = np.array(sorted(draw(st.lists(st.integers(0, 10**6), min_size=n, max_size=n))))
             values = np.array(draw(st.lists(st.tuples(coords, coords, coords), min_size=n, max_size=n)))
-            scene.animation_sets = [AnimationSet(None, [Animation(None, target.name,
-                                                                  [AnimationKey(2, times, values)])])]
+            scene.animation_sets = [
+                AnimationSet(None, [Animation(None, target.name, [AnimationKey(2, times, values)])])
+            ]
             scene.ticks_per_second = draw(st.sampled_from([None, 24, 4800]))
     return scene
 

@@ -1,0 +1,122 @@
+"""Bad input gives one clear XFileError naming the file, the position, what was expected and found."""
+
+from __future__ import annotations
+
+import struct
+
+import pytest
+
+from xfile_core import XFileError, read_bytes, read_file
+
+HEADER = b"xof 0303txt 0032\n"
+
+
+def error_of(data: bytes, source: str = "cube.x") -> str:
+    with pytest.raises(XFileError) as info:
+        read_bytes(data, source)
+    return str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (b"xo", "cube.x: byte 0x0: expected a 16-byte 'xof ' header, found 2 bytes"),
+        (
+            b"xOf 0303txt 0032",
+            "cube.x: byte 0x0: expected magic 'xof ', found b'xOf ': not a DirectX .x file",
+        ),
+        (b"xof 0304txt 0032", "cube.x: byte 0x4: expected version 0302 or 0303, found '0304'"),
+        (
+            b"xof 0303cmp 0032",
+            "cube.x: byte 0x8: expected format 'txt ', 'bin ', 'tzip' or 'bzip', found b'cmp '",
+        ),
+        (b"xof 0303txt 0016", "cube.x: byte 0xC: expected float size 0032 or 0064, found b'0016'"),
+    ],
+)
+def test_header_errors(data, message):
+    assert error_of(data) == message
+
+
+def test_header_only_file_is_empty():
+    scene = read_bytes(b"xof 0303bin 0032")
+    assert scene.frames == [] and scene.meshes == []
+
+
+def test_count_larger_than_the_data_names_line_column_and_member():
+    text = HEADER + b"Frame f {\n  Mesh m {\n    1000000;\n    0;0;0;;\n  }\n}\n"
+    assert error_of(text) == (
+        "cube.x:4:5: expected 3000000 numbers for Mesh.vertices of Mesh m, only 3 follow"
+    )
+
+
+def test_unclosed_object_says_where_it_opened():
+    assert error_of(HEADER + b"Frame outer {\n Frame inner {\n }\n") == (
+        "cube.x:5:1: expected '}' to close Frame outer opened at cube.x:2:1"
+    )
+
+
+def test_face_index_out_of_range():
+    text = HEADER + b"\nMesh tri { 3; 0;0;0;, 1;0;0;, 0;1;0;; 1; 3;0,1,5;; }"
+    assert error_of(text) == "cube.x:3:1: Mesh 'tri': face index 5 is out of range: there are 3 vertices"
+
+
+def test_material_index_out_of_range():
+    text = HEADER + (
+        b"Mesh m { 3; 0;0;0;, 1;0;0;, 0;1;0;; 1; 3;0,1,2;;\n"
+        b" MeshMaterialList { 1; 1; 3;; Material { 1;1;1;1;; 0; 0;0;0;; 0;0;0;; } } }"
+    )
+    assert "material index 3 is out of range: there are 1 materials" in error_of(text)
+
+
+def test_string_where_a_number_belongs():
+    text = HEADER + b'Mesh m {\n 3; "x"; }'
+    assert error_of(text) == 'cube.x:3:5: expected a number for Mesh.vertices of Mesh m, found string "x"'
+
+
+def test_unclosed_string():
+    assert error_of(HEADER + b'Material m { 1;1;1;1;; 0; 0;0;0;; 0;0;0;; TextureFilename { "abc } }') == (
+        "cube.x:2:61: string is not closed: expected '\"' before the end of the data"
+    )
+
+
+def test_template_with_undeclared_member_type():
+    text = HEADER + b"template T { <11111111-2222-3333-4444-555555555555> Unknown u; }"
+    assert error_of(text) == "cube.x:2:53: template T: member type 'Unknown' is not a declared template"
+
+
+def test_self_referencing_template_is_refused():
+    text = HEADER + b"template Vector { <11111111-2222-3333-4444-555555555555> Vector v; }"
+    assert "member type 'Vector' is not a declared template" in error_of(text)
+
+
+def test_reference_to_nothing():
+    text = HEADER + (
+        b"Mesh m { 3; 0;0;0;, 1;0;0;, 0;1;0;; 1; 3;0,1,2;;\n MeshMaterialList { 1; 1; 0;; { Nowhere } } }"
+    )
+    assert "MeshMaterialList: reference {Nowhere} does not name an earlier Material" in error_of(text)
+
+
+def test_unexpected_character():
+    assert error_of(HEADER + b"Frame f { @ }") == "cube.x:2:11: unexpected character '@'"
+
+
+def test_binary_truncated_float_list_gives_byte_offset():
+    data = b"xof 0303bin 0032" + struct.pack("<HI4s", 1, 4, b"Mesh") + struct.pack("<H", 10)
+    data += struct.pack("<HII", 6, 1, 3) + struct.pack("<HI", 7, 9) + b"\0" * 8
+    assert error_of(data) == "cube.x: byte 0x26: float list truncated: needs 36 bytes, 8 remain"
+
+
+def test_binary_huge_count_is_not_an_allocation():
+    data = b"xof 0303bin 0032" + struct.pack("<HI4s", 1, 4, b"Mesh") + struct.pack("<H", 10)
+    data += struct.pack("<HI", 6, 0xFFFFFFFF)
+    assert "integer list truncated: needs 17179869180 bytes" in error_of(data)
+
+
+def test_binary_unknown_token():
+    data = b"xof 0303bin 0032" + struct.pack("<H", 27)
+    assert error_of(data) == "cube.x: byte 0x10: unknown binary token code 27"
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(XFileError, match="cannot read the file"):
+        read_file(tmp_path / "nope.x")
