@@ -25,6 +25,7 @@ import numpy as np
 from .. import axes
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
+from . import armature
 from . import mesh as mesh_mod
 from .materials import MaterialTable
 from .names import NameTable
@@ -114,13 +115,6 @@ def _exported_set(obs: list[bpy.types.Object]) -> list[bpy.types.Object]:
     return list(keep.values())
 
 
-def _exported_parent(ob: bpy.types.Object, keep: set[int]) -> bpy.types.Object | None:
-    p = ob.parent
-    while p is not None and p.as_pointer() not in keep:
-        p = p.parent
-    return p
-
-
 def _has_evaluated_geometry(ob: bpy.types.Object) -> bool:
     """True when the evaluated mesh can differ from ``ob.data`` (modifiers, shape keys)."""
     if ob.type != "MESH":
@@ -135,20 +129,89 @@ def _world(ob_eval: bpy.types.Object) -> np.ndarray:
     return np.array(ob_eval.matrix_world, dtype=np.float64)
 
 
+def _solve(parent_world: np.ndarray, world: np.ndarray) -> np.ndarray:
+    """inv(parent_world) @ world, the closest there is when the parent is singular."""
+    try:
+        return np.linalg.solve(parent_world, world)
+    except np.linalg.LinAlgError:  # a zero-scaled ancestor
+        return np.linalg.pinv(parent_world) @ world
+
+
 def _local_matrix(ob, ob_eval, world: np.ndarray, parent_world: np.ndarray | None,
-                  exported_parent) -> np.ndarray:
-    """The object's matrix relative to its exported parent frame."""
+                  direct_parent: bool) -> np.ndarray:
+    """The object's matrix relative to its parent frame (``direct_parent``: its own parent)."""
     if parent_world is None:
         return world
-    if exported_parent is ob.parent and ob.parent_type == "OBJECT" and not ob.constraints:
+    if direct_parent and ob.parent_type == "OBJECT" and not ob.constraints:
         # Exactly how Blender composes it (world = parent @ parent_inverse @ basis), with no
         # inversion: a parent with a zero scale axis (files have them) cannot be inverted.
         return np.array(ob_eval.matrix_parent_inverse, dtype=np.float64) @ \
             np.array(ob_eval.matrix_basis, dtype=np.float64)
-    try:
-        return np.linalg.solve(parent_world, world)
-    except np.linalg.LinAlgError:  # a zero-scaled ancestor: the closest there is
-        return np.linalg.pinv(parent_world) @ world
+    return _solve(parent_world, world)
+
+
+class _Tree:
+    """The frame tree to write: nodes are objects (pointer) and bones (``armature.bone_key``)."""
+
+    def __init__(self, exported: list[bpy.types.Object], skin: bool) -> None:
+        self.obs = {o.as_pointer(): o for o in exported}
+        self.skin = skin
+        self.children: dict[object, list[tuple[str, object]]] = {}
+        self.merged: dict[object, bpy.types.Object] = {}  # bone key -> object written in that frame
+        for o in exported:
+            bone = self._bone_twin(o)
+            if bone is not None:
+                self.merged[bone] = o
+        merged_obs = {o.as_pointer() for o in self.merged.values()}
+        for o in exported:
+            if o.as_pointer() in merged_obs:
+                continue
+            if self.transparent(o):
+                for bone in o.data.bones:
+                    parent = (armature.bone_key(o, bone.parent.name) if bone.parent
+                              else self.frame_parent(o))
+                    self.children.setdefault(parent, []).append((bone.name, armature.bone_key(o, bone.name)))
+            else:
+                self.children.setdefault(self.frame_parent(o), []).append((o.name, o.as_pointer()))
+        for lst in self.children.values():
+            lst.sort(key=lambda item: item[0])
+
+    def _bone_twin(self, ob: bpy.types.Object) -> object:
+        """The bone whose frame held this object's mesh in the file, or None.
+
+        The importer splits a bone frame that holds a mesh (test_cube_*.x, pistol.x) into a
+        bone and an object of the same name, parented to the armature, at the frame's place;
+        writing the mesh back into the bone's frame, with the object's world as the frame's,
+        gives the file's structure again.
+        """
+        p = ob.parent
+        if ob.type not in GEOMETRY_TYPES or p is None or p.as_pointer() not in self.obs \
+                or not self.transparent(p):
+            return None
+        name = ob.get("x_name", ob.name)
+        if name not in p.data.bones:
+            return None
+        return armature.bone_key(p, name)
+
+    def transparent(self, ob: bpy.types.Object) -> bool:
+        """An armature with bones is written as its bone frames, with no frame of its own."""
+        return armature.has_bones(ob)
+
+    def frame_parent(self, ob: bpy.types.Object) -> object:
+        """The node an object's frame hangs below (None: the top level)."""
+        p = ob.parent
+        while p is not None and p.as_pointer() not in self.obs:
+            p = p.parent
+        if p is None:
+            return None
+        if self.transparent(p):
+            if ob.parent is p and ob.parent_type == "BONE" and ob.parent_bone in p.data.bones:
+                return armature.bone_key(p, ob.parent_bone)
+            return self.frame_parent(p)
+        for bone, twin in self.merged.items():
+            if twin is p:
+                return bone
+        return p.as_pointer()
 
 
 def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
@@ -157,41 +220,68 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         if ob.mode == "EDIT":
             ob.update_from_editmode()  # the evaluated depsgraph and ob.data both need the edit
     dg = build.context.evaluated_depsgraph_get()
-    exported = _exported_set(objects)
-    keep = {o.as_pointer() for o in exported}
-    parent_of = {o.as_pointer(): _exported_parent(o, keep) for o in exported}
-    children: dict[int | None, list[bpy.types.Object]] = {}
-    for o in exported:
-        p = parent_of[o.as_pointer()]
-        children.setdefault(None if p is None else p.as_pointer(), []).append(o)
-    for lst in children.values():
-        lst.sort(key=lambda o: o.name)
-
+    tree = _Tree(_exported_set(objects), build.options.export_skin)
     scene = Scene()
-    worlds: dict[int, np.ndarray] = {}
+    worlds: dict[object, np.ndarray] = {}
     count = 0
 
-    def make(ob: bpy.types.Object, parent_world: np.ndarray | None) -> Frame:
+    def world_of(key) -> np.ndarray:
+        if key not in worlds:
+            if isinstance(key, tuple):
+                twin = tree.merged.get(key)
+                if twin is not None:  # the frame the importer split: its world is the object's
+                    worlds[key] = _world(twin.evaluated_get(dg))
+                else:
+                    arm_eval = tree.obs[key[1]].evaluated_get(dg)
+                    worlds[key] = _world(arm_eval) @ armature.bone_pose(arm_eval, key[2])
+            else:
+                worlds[key] = _world(tree.obs[key].evaluated_get(dg))
+        return worlds[key]
+
+    def bone_frame_name(arm_ob: bpy.types.Object, name: str) -> str:
+        return build.frame_names.name_for(armature.bone_key(arm_ob, name), name)
+
+    def add_mesh(frame: Frame, ob: bpy.types.Object, world: np.ndarray) -> None:
+        if ob.type not in GEOMETRY_TYPES:
+            return
+        arm_ob = armature.skinning_armature(ob, set(tree.obs)) if tree.skin else None
+        skin = None
+        if arm_ob is not None:
+            skin = (arm_ob, arm_ob.evaluated_get(dg), world, lambda name, a=arm_ob: bone_frame_name(a, name),
+                    lambda name, a=arm_ob: world_of(armature.bone_key(a, name)))
+        mesh = object_mesh(build, ob, ob.evaluated_get(dg), dg, skin)
+        if mesh is not None:
+            frame.meshes.append(mesh)
+
+    def make(key, parent_key) -> Frame:
         nonlocal count
-        ob_eval = ob.evaluated_get(dg)
-        world = _world(ob_eval)
-        worlds[ob.as_pointer()] = world
-        local = _local_matrix(ob, ob_eval, world, parent_world, parent_of[ob.as_pointer()])
-        frame = Frame(name=build.frame_names.name_for(ob.as_pointer(), ob.get("x_name", ob.name)),
-                      matrix=build.file_matrix(local))
+        parent_world = None if parent_key is None else world_of(parent_key)
+        world = world_of(key)
+        if isinstance(key, tuple):  # a bone
+            arm_ob = tree.obs[key[1]]
+            local = world if parent_world is None else _solve(parent_world, world)
+            frame = Frame(name=bone_frame_name(arm_ob, key[2]), matrix=build.file_matrix(local))
+            twin = tree.merged.get(key)
+            if twin is not None:
+                add_mesh(frame, twin, world_of(twin.as_pointer()))
+        else:
+            ob = tree.obs[key]
+            ob_eval = ob.evaluated_get(dg)
+            direct = parent_key is not None and not isinstance(parent_key, tuple) and \
+                tree.obs[parent_key] is ob.parent
+            local = _local_matrix(ob, ob_eval, world, parent_world, direct)
+            frame = Frame(name=build.frame_names.name_for(key, ob.get("x_name", ob.name)),
+                          matrix=build.file_matrix(local))
+            add_mesh(frame, ob, world)
         build.stats.frames += 1
-        if ob.type in GEOMETRY_TYPES:
-            mesh = object_mesh(build, ob, ob_eval, dg)
-            if mesh is not None:
-                frame.meshes.append(mesh)
         count += 1
         build.progress(count)
-        for child in children.get(ob.as_pointer(), []):
-            frame.children.append(make(child, world))
+        for _, child in tree.children.get(key, []):
+            frame.children.append(make(child, key))
         return frame
 
-    for ob in children.get(None, []):
-        scene.frames.append(make(ob, None))
+    for _, key in tree.children.get(None, []):
+        scene.frames.append(make(key, None))
     return scene
 
 
@@ -199,35 +289,55 @@ def _slot_materials(ob: bpy.types.Object) -> tuple:
     return tuple(slot.material for slot in ob.material_slots)
 
 
-def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Object, dg) -> Mesh | None:
-    """The model Mesh an object shows (shared between objects where it can be), or None."""
+def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Object, dg,
+                skin: tuple | None = None) -> Mesh | None:
+    """The model Mesh an object shows (shared between objects where it can be), or None.
+
+    ``skin`` = (armature, evaluated armature, object world, bone frame namer, bone frame
+    world): the mesh is written in its bind shape with SkinWeights instead of deformed.
+    """
     opts = build.options
     slots = _slot_materials(ob) if opts.export_materials else ()
     # In edit mode ob.data's RNA shows BMesh wrappers (empty UV data, no "position"
     # attribute), so such an object always goes through to_mesh, which gives a real mesh.
     editing = ob.mode == "EDIT"
     evaluated = (opts.apply_modifiers and _has_evaluated_geometry(ob)) or editing
-    if evaluated:
+    if skin is not None:
+        others = [m.name for m in ob.modifiers if m.show_viewport and m.type != "ARMATURE"]
+        if others and opts.apply_modifiers:
+            build.warn(f"object '{ob.name}': skinned meshes are written in their bind shape; "
+                       f"modifiers {', '.join(others)} are not applied")
+        evaluated = editing
+    if evaluated or skin is not None or ob.type != "MESH":
         key: object = ("object", ob.as_pointer())
-    elif ob.type == "MESH":
-        key = ("data", ob.data.as_pointer(), tuple(m.as_pointer() if m else 0 for m in slots))
     else:
-        key = ("object", ob.as_pointer())
+        key = ("data", ob.data.as_pointer(), tuple(m.as_pointer() if m else 0 for m in slots))
     if key in build.shared:
         return build.shared[key]
     name_src = ob.data.name if ob.data is not None else ob.name
     if ob.type == "MESH" and not evaluated:
         me = ob.data
         mesh = _convert(build, me, key, name_src, slots, ob.name)
+        if mesh is not None and skin is not None:
+            _skin(build, mesh, ob, me, skin)
     else:
-        source = ob_eval if opts.apply_modifiers else ob
+        # The bind shape of a skinned mesh in edit mode: the original object, no modifiers.
+        source = ob_eval if opts.apply_modifiers and skin is None else ob
         me = source.to_mesh(preserve_all_data_layers=True, depsgraph=dg)
         try:
             mesh = _convert(build, me, key, name_src, slots, ob.name)
+            if mesh is not None and skin is not None:
+                _skin(build, mesh, ob, me, skin)
         finally:
             source.to_mesh_clear()
     build.shared[key] = mesh
     return mesh
+
+
+def _skin(build: SceneBuild, mesh: Mesh, ob, me, skin: tuple) -> None:
+    arm_ob, arm_eval, world, namer, bone_world = skin
+    armature.add_skin(mesh, ob, me, arm_ob, arm_eval, world, namer, bone_world, build.file_matrix,
+                      build.warn)
 
 
 def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slots: tuple,

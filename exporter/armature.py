@@ -1,0 +1,119 @@
+"""Armatures -> bone Frames, and skinned meshes -> SkinWeights + XSkinMeshHeader.
+
+Mirrors ``importer/armature.py``:
+
+- An armature object writes no frame of its own: its bones ARE the frames (the importer
+  makes the armature from the bone frames and names it after the root bone). Root bones
+  hang where the armature hangs; objects parented to the armature hang there too;
+  objects parented to a bone hang below that bone's frame.
+- A bone frame's world is the posed bone: ``ArmWorld · PoseBone.matrix`` (what Blender
+  shows now). Exception: the object the importer split off a bone frame holding a mesh
+  (same name, parented to the armature) is written back into that frame, which then takes
+  the object's world.
+- A mesh deformed by an Armature modifier is written in its bind shape (``ob.data``) with
+  one SkinWeights per deforming bone: weights normalized per vertex as the modifier does,
+  and ``matrixOffset = file(FrameWorld⁻¹ · Arm · Pose · Rest⁻¹ · Arm⁻¹ · Obj)``, so that
+  ``Offset · FrameWorld`` (row vectors) reproduces the deformation Blender shows (with
+  FrameWorld = Arm · Pose it is ``file(Rest⁻¹ · Arm⁻¹ · Obj)``, the inverse bind).
+
+Vertex-group weights have no bulk accessor in bpy 4.2/5.0 (they are not attributes), so
+:func:`vertex_weights` is the one place that walks ``vertices[i].groups`` in Python
+(blender-notes §4/§7 measured it: ~0.2 s for 200k vertices).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import bpy
+import numpy as np
+
+from ..xfile_core.model import Mesh, SkinHeader, SkinWeights
+
+BoneKey = tuple[str, int, str]  # ("bone", armature object pointer, bone name)
+
+
+def bone_key(arm_ob: bpy.types.Object, name: str) -> BoneKey:
+    """The node key of one bone frame."""
+    return ("bone", arm_ob.as_pointer(), name)
+
+
+def has_bones(ob: bpy.types.Object) -> bool:
+    """True for an armature object with at least one bone (it is then written as its bones)."""
+    return ob.type == "ARMATURE" and len(ob.data.bones) > 0
+
+
+def bone_pose(arm_eval: bpy.types.Object, name: str) -> np.ndarray:
+    """The posed bone in armature space (evaluated)."""
+    return np.array(arm_eval.pose.bones[name].matrix, dtype=np.float64)
+
+
+def skinning_armature(ob: bpy.types.Object, exported: set[int]) -> bpy.types.Object | None:
+    """The exported armature that deforms ``ob`` through an enabled Armature modifier, if any."""
+    for m in ob.modifiers:
+        if m.type == "ARMATURE" and m.show_viewport and m.object is not None \
+                and m.object.as_pointer() in exported and has_bones(m.object):
+            return m.object
+    return None
+
+
+def vertex_weights(ob: bpy.types.Object, me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertex, group index, weight) of every deform weight of ``me`` (see the module docstring)."""
+    verts, groups, weights = [], [], []
+    for v in me.vertices:
+        for g in v.groups:
+            verts.append(v.index)
+            groups.append(g.group)
+            weights.append(g.weight)
+    return (np.array(verts, dtype=np.int64), np.array(groups, dtype=np.int64),
+            np.array(weights, dtype=np.float64))
+
+
+def add_skin(mesh: Mesh, ob: bpy.types.Object, me: bpy.types.Mesh, arm_ob: bpy.types.Object,
+             arm_eval: bpy.types.Object, obj_world: np.ndarray, frame_name: Callable[[str], str],
+             frame_world: Callable[[str], np.ndarray], file_matrix: Callable[[np.ndarray], np.ndarray],
+             warn: Callable[[str], None]) -> None:
+    """Give ``mesh`` (already built from ``me``) its SkinWeights and XSkinMeshHeader;
+    ``frame_world(bone)`` is the world matrix written for that bone's frame."""
+    bones = arm_ob.data.bones
+    group_bone = {vg.index: vg.name for vg in ob.vertex_groups
+                  if vg.name in bones and bones[vg.name].use_deform}
+    if not group_bone:
+        return
+    n_orig = len(me.vertices)
+    origin = (np.asarray(mesh.duplication_indices.indices, dtype=np.int64) if mesh.duplication_indices
+              else np.arange(len(mesh.positions), dtype=np.int64))
+    v, g, w = vertex_weights(ob, me)
+    deform = np.isin(g, np.fromiter(group_bone, dtype=np.int64)) & (w > 0)
+    v, g, w = v[deform], g[deform], w[deform]
+    total = np.bincount(v, weights=w, minlength=n_orig)
+    unweighted = int(np.count_nonzero(total[np.unique(origin)] <= 0))
+    if unweighted:
+        warn(f"mesh '{me.name}': {unweighted} vertices have no bone weights; D3DX leaves them at the origin")
+    w = w / np.where(total[v] > 0, total[v], 1.0)  # the Armature modifier normalizes the same way
+
+    arm_world = np.array(arm_eval.matrix_world, dtype=np.float64)
+    to_arm = np.linalg.solve(arm_world, obj_world)
+    order = sorted(group_bone.items(), key=lambda item: bones.find(item[1]))
+    dense = np.zeros(n_orig, dtype=np.float64)
+    per_vertex = np.zeros(len(mesh.positions), dtype=np.int64)
+    face_of_corner = np.repeat(np.arange(len(mesh.faces), dtype=np.int64), mesh.faces.sizes)
+    per_face = np.zeros(len(mesh.faces), dtype=np.int64)
+    for gi, bone_name in order:
+        sel = g == gi
+        dense[:] = 0.0
+        dense[v[sel]] = w[sel]
+        file_w = dense[origin]
+        idx = np.flatnonzero(file_w > 0)
+        rest = np.array(bones[bone_name].matrix_local, dtype=np.float64)
+        # Blender shows W_bone⁻¹-relative: skinned = FrameWorld · Offset · v must equal
+        # Arm · Pose · Rest⁻¹ · Arm⁻¹ · Obj · v, whatever world the bone's frame was given.
+        deform = arm_world @ bone_pose(arm_eval, bone_name) @ np.linalg.solve(rest, to_arm)
+        offset = file_matrix(np.linalg.solve(frame_world(bone_name), deform))
+        mesh.skin_weights.append(SkinWeights(frame_name(bone_name), idx, file_w[idx], offset))
+        per_vertex[idx] += 1
+        used = np.zeros(len(mesh.positions), dtype=bool)
+        used[idx] = True
+        per_face += np.bincount(face_of_corner[used[mesh.faces.indices]], minlength=len(mesh.faces)) > 0
+    mesh.skin_header = SkinHeader(int(per_vertex.max(initial=0)), int(per_face.max(initial=0)),
+                                  len(mesh.skin_weights))
