@@ -42,6 +42,7 @@ class ImportBuild:
     vertex_maps: dict[int, np.ndarray] = field(default_factory=dict)
     mesh_data: dict[int, bpy.types.Mesh] = field(default_factory=dict)  # id(model mesh) -> datablock
     materials: dict[int, bpy.types.Material] = field(default_factory=dict)  # id(model material) -> mat
+    zero_alpha_materials: list[str] = field(default_factory=list)  # names, for one warning
     warnings: list[str] = field(default_factory=list)
     created: list[bpy.types.ID] = field(default_factory=list)
     objects: list[bpy.types.Object] = field(default_factory=list)

@@ -3,7 +3,11 @@
 Mapping (inverse functions for the exporter in ``materials_math``):
 
 - faceColor RGB -> Base Color, faceColor alpha -> Alpha; alpha < 1 also switches the
-  material to blended transparency (``compat.set_alpha_blend``).
+  material to blended transparency (``compat.set_alpha_blend``). Alpha exactly 0 is taken
+  as opaque (with one warning listing the materials): Direct3D draws materials opaque
+  unless the application turns alpha blending on, and exporters such as conv3ds write 0
+  for "unset" (the SDK's car.x would be invisible otherwise). The file's alpha is kept in
+  the custom property ``x_alpha`` so an export can write it back.
 - power -> Roughness = (2 / (power + 2)) ** 0.25 (Blinn-Phong exponent to GGX).
 - specularColor -> Specular IOR Level (brightness, 0.5 for white) and Specular Tint (hue).
 - emissiveColor -> Emission Color, Emission Strength 1 when it is not black, else 0.
@@ -44,6 +48,12 @@ def build_materials(build: ImportBuild) -> None:
         done.add(id(me))
         for mat in ml.materials:
             me.materials.append(material_for(build, mat, finder, cache))
+    if build.zero_alpha_materials:
+        listed = ", ".join(build.zero_alpha_materials[:5])
+        more = len(build.zero_alpha_materials) - 5
+        build.warn(f"{len(build.zero_alpha_materials)} materials have faceColor alpha 0, which Direct3D "
+                   f"draws opaque unless alpha blending is on; imported as opaque: {listed}"
+                   + (f" and {more} more" if more > 0 else ""))
 
 
 def material_for(build: ImportBuild, mat: Material, finder: textures.TextureFinder,
@@ -67,7 +77,12 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
     rgba = [float(c) for c in mat.face_color]
     rgba += [1.0] * (4 - len(rgba))
     w.base_color = rgba[:3]
-    w.alpha = min(max(rgba[3], 0.0), 1.0)
+    alpha = min(max(rgba[3], 0.0), 1.0) if rgba[3] == rgba[3] else 1.0  # NaN: opaque
+    if alpha == 0.0:
+        build.zero_alpha_materials.append(bmat.name)
+        bmat["x_alpha"] = 0.0
+        alpha = 1.0
+    w.alpha = alpha
     bmat.diffuse_color = (*rgba[:3], w.alpha)  # the viewport's solid-mode colour
     if w.alpha < 1.0:
         compat.set_alpha_blend(bmat)

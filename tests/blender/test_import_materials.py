@@ -152,3 +152,22 @@ Mesh B {{ {TRI} MeshMaterialList {{ 1; 1; 0;; {{Steel}} }} }}
     import_text(addon, xdir, body)
     assert [m.name for m in bpy.data.materials] == ["Steel"]
     assert bpy.data.meshes["A"].materials[0] == bpy.data.meshes["B"].materials[0]
+
+
+def test_alpha_zero_means_opaque_with_one_warning(addon, clean_scene, xdir):
+    # conv3ds-era files (the SDK's car.x) write alpha 0; Direct3D draws them opaque.
+    body = mesh_with_materials(material("Body", rgba="0.67;0.67;0.67;0.0"),
+                               material("Glass", rgba="0.2;0.2;0.3;0.0"),
+                               material("Tint", rgba="0.1;0.1;0.1;0.25"))
+    result = import_text(addon, xdir, body)
+    for name in ("Body", "Glass"):
+        mat = bpy.data.materials[name]
+        assert principled(mat).alpha == 1.0
+        assert mat.surface_render_method == "DITHERED"
+        assert mat["x_alpha"] == 0.0
+    tint = bpy.data.materials["Tint"]
+    assert principled(tint).alpha == pytest.approx(0.25)
+    assert "x_alpha" not in tint
+    assert [w for w in result.warnings if "alpha 0" in w] == [
+        "2 materials have faceColor alpha 0, which Direct3D draws opaque unless alpha blending "
+        "is on; imported as opaque: Body, Glass"]
