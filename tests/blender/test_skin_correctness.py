@@ -227,6 +227,24 @@ def _key_ticks(aset):
     return [ticks[i] for i in pick]
 
 
+def _blender_channels():
+    """Animated (ID, bone or object) pairs over all actions: what Assimp calls channels."""
+    seen = set()
+    for act in bpy.data.actions:
+        bags = []
+        if hasattr(act, "layers") and act.layers:
+            for layer in act.layers:
+                for strip in layer.strips:
+                    bags += [(bag.slot_handle, bag.fcurves) for bag in strip.channelbags]
+        else:
+            bags = [(0, act.fcurves)]
+        for handle, fcurves in bags:
+            for fc in fcurves:
+                owner = fc.data_path.split('"]')[0] if fc.data_path.startswith("pose.bones") else ""
+                seen.add((act.name, handle, owner))
+    return len(seen)
+
+
 def _dense(model, rate):
     for s in model.animation_sets:
         t = np.unique(np.concatenate([np.asarray(k.times, float).ravel() for a in s.animations
@@ -273,22 +291,26 @@ def test_imported_scene_moves_as_the_model_says(addon, clean_scene, corpus_dir, 
     size = max(size, 1e-6)
     tol = TOL * size
 
-    # Counts against Assimp: bones are per mesh; channels are the animated frames.
+    # Counts against Assimp (its raw import; post-processing splits meshes per material):
+    # bones are counted per mesh, channels are the animated frames of every set.
     oracle = _oracle(rel)
+    raw = ((oracle or {}).get("results", {}).get("raw") or {}).get("counts") if oracle else None
     arms = [ob for ob in bpy.data.objects if ob.type == "ARMATURE"]
     if skinned:
         assert arms, "a skinned file gives an armature"
         groups = sum(len(ob.vertex_groups) for ob in bpy.data.objects if ob.type == "MESH")
         assert groups == sum(len(m.skin_weights) for m in skinned)
-        if oracle and oracle.get("loaded"):
-            names = {sw.bone for m in skinned for sw in m.skin_weights}
-            assert len(names) <= oracle["counts"]["bones"]
-            bone_names = {b.name for a in arms for b in a.data.bones}
-            frame_names = {f.name for f, _ in model.all_frames()}
-            assert names & frame_names <= bone_names
-    if oracle and oracle.get("loaded") and model.animation_sets:
-        channels = sum(len(s.animations) for s in model.animation_sets)
-        assert channels == oracle["counts"]["animation_channels"]
+        if raw:
+            assert groups == raw["bones"]
+        names = {sw.bone for m in skinned for sw in m.skin_weights}
+        bone_names = {b.name for a in arms for b in a.data.bones}
+        frame_names = {f.name for f, _ in model.all_frames()}
+        assert names & frame_names <= bone_names
+    if raw and model.animation_sets:
+        # A skinned mesh's own frame keys are skipped on purpose (with a warning): the skin
+        # follows its bones only, as in D3DX.
+        skipped = sum(1 for w in result.warnings if "holds a skinned mesh" in w)
+        assert _blender_channels() + skipped == raw["animation_channels"]
 
     sets = [s for s in model.animation_sets if any(a.keys for a in s.animations)]
     set_names = [s.name or "Action" for s in sets]
