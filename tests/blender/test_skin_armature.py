@@ -303,3 +303,29 @@ def test_weight_paths_agree_and_bmesh_keeps_normals_and_uvs(addon, clean_scene):
     # 5.0 keeps the attribute as it is.
     np.testing.assert_allclose(got, ref, atol=1e-4)
     np.testing.assert_allclose(got.reshape(-1, 3), obs[1][2], atol=1e-2)
+
+
+def test_global_scale_scales_the_skin_and_bones(importer, clean_scene):
+    scene, mesh = rig(pose_spine=rot_z(15) @ translation(0, 1, 0), mesh_frame=translation(0, 0, 0.3))
+    do_import(importer, scene, global_scale=0.5)
+    got = evaluated_world(bpy.data.objects["Body"])
+    np.testing.assert_allclose(got, 0.5 * expected_skin(scene, mesh), atol=1e-5)
+    arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    np.testing.assert_allclose(np.array(arm.matrix_world @ arm.data.bones["Spine"].head_local), [0, 0, 1],
+                               atol=1e-6)
+
+
+def test_two_separate_characters_give_two_armatures(importer, clean_scene):
+    first, _ = rig()
+    second, mesh2 = rig()
+    for frame, _ in second.all_frames():
+        frame.name = "B_" + frame.name
+    for sw in mesh2.skin_weights:
+        sw.bone = "B_" + sw.bone
+    scene = Scene(frames=first.frames + second.frames)
+    do_import(importer, scene)
+    arms = sorted((o for o in bpy.data.objects if o.type == "ARMATURE"), key=lambda o: o.name)
+    assert [sorted(b.name for b in a.data.bones) for a in arms] == [
+        ["B_FIRESPOT", "B_Hips", "B_Spine"], ["FIRESPOT", "Hips", "Spine"]]
+    np.testing.assert_allclose(evaluated_world(bpy.data.objects["B_Body"]), expected_skin(scene, mesh2),
+                               atol=1e-5)
