@@ -41,8 +41,15 @@ def _new_object(build: ImportBuild, name: str, data) -> bpy.types.Object:
     return ob
 
 
-def _set_local(ob: bpy.types.Object, blender_matrix: np.ndarray) -> None:
+def _set_local(build: ImportBuild, ob: bpy.types.Object, blender_matrix: np.ndarray) -> None:
     ob.matrix_basis = Matrix(blender_matrix.tolist())
+    # An object transform is location, rotation and scale: a sheared frame matrix cannot be
+    # held exactly, so say so rather than silently moving vertices.
+    got = np.array(ob.matrix_basis, dtype=np.float64)
+    tol = 1e-5 * max(1.0, float(np.abs(blender_matrix).max()))
+    if not np.allclose(got, blender_matrix, rtol=1e-4, atol=tol):
+        build.warn(f"frame '{ob.name}' has a sheared or non-affine matrix, which a Blender object "
+                   "cannot hold; its nearest location/rotation/scale is used")
 
 
 def build_hierarchy(build: ImportBuild, bone_ids: set[int]) -> None:
@@ -70,7 +77,7 @@ def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bon
         # No object for the frame; its meshes hang on the bone.
         for mesh in frame.meshes:
             ob = _mesh_object(build, mesh, mesh.name or name)
-            _set_local(ob, build.blender_matrix(world))
+            _set_local(build, ob, build.blender_matrix(world))
             build.mesh_objects.append((mesh, ob, frame))
             build.pending_bone_parents.append((ob, frame))
         for child in frame.children:
@@ -86,9 +93,9 @@ def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bon
     ob = _new_object(build, name, data)
     build.frame_objects[id(frame)] = ob
     if anchor is None:
-        _set_local(ob, build.blender_matrix(world))
+        _set_local(build, ob, build.blender_matrix(world))
     elif anchor_is_bone:
-        _set_local(ob, build.blender_matrix(world))
+        _set_local(build, ob, build.blender_matrix(world))
         build.pending_bone_parents.append((ob, anchor))
     else:
         ob.parent = build.frame_objects[id(anchor)]
@@ -96,7 +103,7 @@ def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bon
             relative = np.eye(4) if frame.matrix is None else np.asarray(frame.matrix, dtype=np.float64)
         else:  # frames in between were folded away
             relative = world @ np.linalg.inv(build.file_world_matrix(anchor))
-        _set_local(ob, build.blender_matrix(relative))
+        _set_local(build, ob, build.blender_matrix(relative))
     if len(frame.meshes) == 1:
         build.mesh_objects.append((frame.meshes[0], ob, frame))
     else:

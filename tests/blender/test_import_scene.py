@@ -177,3 +177,24 @@ def test_a_failure_while_building_removes_everything_already_built(addon, clean_
     assert datablock_names() == before
     assert user_mat.name == "UserMaterial"
     assert len(bpy.context.scene.collection.objects) == 0
+
+
+def test_a_sheared_frame_matrix_is_reported(addon, clean_scene, xdir):
+    shear = [1, 0, 0, 0, 0.5, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]  # x += 0.5 y
+    matrix = ",".join(map(str, shear))
+    body = f"Frame Skew {{ FrameTransformMatrix {{ {matrix};; }} Mesh {{ {TRI} }} }}"
+    result = import_text(addon, xdir, body)
+    assert [w for w in result.warnings if "sheared" in w] == [
+        "frame 'Skew' has a sheared or non-affine matrix, which a Blender object cannot hold; "
+        "its nearest location/rotation/scale is used"]
+
+
+def test_mirrored_frame_matrices_are_kept(addon, clean_scene, xdir):
+    mirror = [-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 2, 0, 0, 1]
+    matrix = ",".join(map(str, mirror))
+    result = import_text(addon, xdir, f"Frame M {{ FrameTransformMatrix {{ {matrix};; }} Mesh {{ {TRI} }} }}")
+    assert not [w for w in result.warnings if "sheared" in w]
+    ob = bpy.data.objects["M"]
+    p = [0.5, 1, 0]
+    got = world(ob) @ np.append(file_to_blender(p), 1.0)
+    np.testing.assert_allclose(got[:3], file_to_blender(file_point_through([mirror], p)), atol=1e-6)
