@@ -55,6 +55,11 @@ def _has_cpp_fbx() -> bool:
     return True
 
 
+def _show(line: str, quiet: bool) -> None:
+    if not quiet:
+        print(line)
+
+
 def _stats() -> str:
     """What the last import made: vertices, bones, F-curve keys (to see that all importers agree)."""
     verts = sum(len(ob.data.vertices) for ob in bpy.data.objects if ob.type == "MESH")
@@ -96,7 +101,7 @@ def _export_rig(importer, x_bin: Path, fbx: Path, glb: Path, skip: set[str]) -> 
         bpy.ops.export_scene.gltf(filepath=str(glb), export_format="GLB", export_animations=True)
 
 
-def run_size(importer, out: Path, triangles: int, skip: set[str]) -> dict[str, float]:
+def run_size(importer, out: Path, triangles: int, skip: set[str], quiet: bool = False) -> dict[str, float]:
     """Time every importer on the rig of one size; returns {importer: seconds}."""
     import addon_utils
 
@@ -109,18 +114,18 @@ def run_size(importer, out: Path, triangles: int, skip: set[str]) -> dict[str, f
     for fmt in ("bin", "txt"):
         times[f"x {fmt}"] = _timed(lambda fmt=fmt: importer.import_file(
             bpy.context, str(paths[fmt]), importer.ImportOptions()))
-        print(f"  x {fmt}: {_stats()}")
+        _show(f"  x {fmt}: {_stats()}", quiet)
     if "fbxcpp" not in skip and _has_cpp_fbx() and fbx.exists():
         times["fbx C++"] = _timed(lambda: bpy.ops.wm.fbx_import(filepath=str(fbx)))
-        print(f"  fbx C++: {_stats()}")
+        _show(f"  fbx C++: {_stats()}", quiet)
     if "fbx" not in skip and fbx.exists():
         addon_utils.enable("io_scene_fbx", default_set=False)
         times["fbx py"] = _timed(lambda: bpy.ops.import_scene.fbx(filepath=str(fbx)))
-        print(f"  fbx py: {_stats()}")
+        _show(f"  fbx py: {_stats()}", quiet)
     if "gltf" not in skip and glb.exists():
         addon_utils.enable("io_scene_gltf2", default_set=False)
         times["gltf"] = _timed(lambda: bpy.ops.import_scene.gltf(filepath=str(glb)))
-        print(f"  gltf: {_stats()}")
+        _show(f"  gltf: {_stats()}", quiet)
     return times
 
 
@@ -159,6 +164,9 @@ def main(argv: list[str]) -> int:
     ext = dev_extension.enable()
     try:
         importer = importlib.import_module(ext.package + ".importer")
+        # Warm-up: every importer once on a tiny rig, so first-use costs (module imports and
+        # compilation, numpy's first calls) stay out of the timings for all of them alike.
+        run_size(importer, out, 300, skip, quiet=True)
         targets = []
         for n in args.triangles:
             targets += report(n, run_size(importer, out, n, skip))
