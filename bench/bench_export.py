@@ -128,9 +128,17 @@ def main(argv: list[str]) -> int:
             print(f"target {label}: {'met' if ok else 'MISSED'}")
         return 1 if args.check and not all(ok for _, ok in targets) else 0
     finally:
+        # bpy 4.2 segfaults at exit while add-on operators are still registered.
+        for name in ("io_scene_fbx", "io_scene_gltf2"):
+            addon_utils.disable(name, default_set=False)
         dev_extension.disable(ext)
 
 
 if __name__ == "__main__":
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
-    sys.exit(main(argv))
+    rc = main(argv)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # bpy 4.2's module crashes during interpreter teardown once the glTF add-on has run
+    # (rc 139 even after disabling it); skip the teardown, the results are printed.
+    os._exit(rc)
