@@ -31,7 +31,7 @@ import numpy as np
 from mathutils import Matrix
 
 from .animation import affine_inverse, converter_for
-from .skeleton import SkeletonPlan
+from .skeleton import SkeletonPlan, bone_rests, skin_header_warnings
 
 if TYPE_CHECKING:
     from ..xfile_core.model import Frame, Mesh
@@ -47,101 +47,6 @@ class ArmatureResult:
     # id(frame) -> (left, right) with matrix_basis = left · cv(Local) · right
     basis_factors: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     skinned_objects: list[bpy.types.Object] = field(default_factory=list)  # meshes it deforms
-
-
-# --- bpy-free helpers ------------------------------------------------------------------------
-
-
-def orthonormalize(m: np.ndarray) -> np.ndarray:
-    """The rigid part of a 4x4 column-vector matrix: its axes without scale (Gram-Schmidt, x first)."""
-    out = np.eye(4)
-    x = m[:3, 0] / np.linalg.norm(m[:3, 0])
-    y = m[:3, 1] - np.dot(m[:3, 1], x) * x
-    y /= np.linalg.norm(y)
-    out[:3, 0], out[:3, 1], out[:3, 2] = x, y, np.cross(x, y)  # a mirrored bind becomes a rotation
-    out[:3, 3] = m[:3, 3]
-    return out
-
-
-def align_y(rest: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``rest`` turned by the smallest rotation that points its Y axis at ``target``."""
-    y = rest[:3, 1] / np.linalg.norm(rest[:3, 1])
-    d = target - rest[:3, 3]
-    d = d / np.linalg.norm(d)
-    axis = np.cross(y, d)
-    s = np.linalg.norm(axis)
-    c = float(np.dot(y, d))
-    if s < 1e-12:
-        if c > 0:
-            return rest
-        # Opposite: turn half a turn around the bone's own X axis.
-        rot = -np.eye(3)
-        x = rest[:3, 0] / np.linalg.norm(rest[:3, 0])
-        rot = 2.0 * np.outer(x, x) - np.eye(3)
-    else:
-        k = axis / s
-        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        rot = np.eye(3) + s * kx + (1 - c) * (kx @ kx)
-    out = rest.copy()
-    out[:3, :3] = rot @ rest[:3, :3]
-    return out
-
-
-def _popcount(x: np.ndarray) -> np.ndarray:
-    """Set bits of every uint64 (the SWAR bit count, a few array passes)."""
-    x = x - ((x >> np.uint64(1)) & np.uint64(0x5555555555555555))
-    x = (x & np.uint64(0x3333333333333333)) + ((x >> np.uint64(2)) & np.uint64(0x3333333333333333))
-    x = (x + (x >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
-    return ((x * np.uint64(0x0101010101010101)) >> np.uint64(56)).astype(np.int64)
-
-
-def skin_header_warnings(mesh: Mesh, n_vertices: int, label: str) -> list[str]:
-    """Compare XSkinMeshHeader with what the SkinWeights really hold."""
-    header = mesh.skin_header
-    if header is None:
-        return []
-    out = []
-    if header.n_bones != len(mesh.skin_weights):
-        out.append(f"{label}: XSkinMeshHeader says {header.n_bones} bones, "
-                   f"the mesh has {len(mesh.skin_weights)} SkinWeights")
-    if not n_vertices or not mesh.skin_weights:
-        return out
-    faces = mesh.faces
-    corners = np.asarray(faces.indices, dtype=np.int64)
-    ok = (corners >= 0) & (corners < n_vertices)
-    starts = faces.starts
-    per_vertex = np.zeros(n_vertices, dtype=np.int64)
-    touched = np.zeros(n_vertices, dtype=bool)
-    for sw in mesh.skin_weights:
-        idx = np.asarray(sw.indices, dtype=np.int64)
-        touched[:] = False
-        touched[idx[(idx >= 0) & (idx < n_vertices)]] = True  # a vertex listed twice counts once
-        per_vertex += touched
-    worst_vertex = int(per_vertex.max())
-    # No face can touch more bones than its corners carry: skip the exact count when that is enough.
-    need_faces = len(faces) and len(corners) and \
-        int(faces.sizes.max()) * worst_vertex > header.max_weights_per_face
-    per_face = np.zeros(len(faces), dtype=np.int64)
-    # Bones as bits, 64 at a time: a face's bones are the OR of its corners' bits.
-    for first in range(0, len(mesh.skin_weights) if need_faces else 0, 64):
-        bits = np.zeros(n_vertices, dtype=np.uint64)
-        for b, sw in enumerate(mesh.skin_weights[first:first + 64]):
-            idx = np.asarray(sw.indices, dtype=np.int64)
-            idx = idx[(idx >= 0) & (idx < n_vertices)]
-            bits[idx] |= np.uint64(1) << np.uint64(b)
-        corner_bits = np.where(ok, bits[np.where(ok, corners, 0)], np.uint64(0))
-        nonempty = faces.sizes > 0
-        face_bits = np.zeros(len(faces), dtype=np.uint64)
-        face_bits[nonempty] = np.bitwise_or.reduceat(corner_bits, starts[nonempty])
-        per_face += _popcount(face_bits)
-    if worst_vertex > header.max_weights_per_vertex:
-        out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_vertex} weights per "
-                   f"vertex, a vertex has {worst_vertex}")
-    worst_face = int(per_face.max()) if len(per_face) else 0
-    if worst_face > header.max_weights_per_face:
-        out.append(f"{label}: XSkinMeshHeader allows {header.max_weights_per_face} bones per "
-                   f"face, a face has {worst_face}")
-    return out
 
 
 # --- vertex groups ---------------------------------------------------------------------------
@@ -279,33 +184,6 @@ def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
     return raws
 
 
-def _bone_rests(raws: list[np.ndarray], parents: list[int],
-                child_axes: bool) -> tuple[list[np.ndarray], list[float]]:
-    """Orthonormal rest matrices and bone lengths."""
-    heads = np.array([r[:3, 3] for r in raws])
-    size = float(np.linalg.norm(heads.max(axis=0) - heads.min(axis=0))) if len(heads) > 1 else 0.0
-    if size <= 0:
-        size = 1.0
-    default_len = 0.05 * size
-    children: dict[int, list[int]] = {}
-    for i, p in enumerate(parents):
-        children.setdefault(p, []).append(i)
-    rests, lengths = [], []
-    for i, raw in enumerate(raws):
-        rest = orthonormalize(raw)
-        kids = children.get(i, [])
-        length = default_len
-        if len(kids) == 1:
-            d = float(np.linalg.norm(heads[kids[0]] - heads[i]))
-            if d > 1e-4 * size:
-                length = d
-                if child_axes:
-                    rest = align_y(rest, heads[kids[0]])
-        rests.append(rest)
-        lengths.append(length)
-    return rests, lengths
-
-
 def _unique_names(plan: SkeletonPlan) -> list[str]:
     return [(f.name or "Bone")[:63] for f in plan.bones]
 
@@ -364,7 +242,7 @@ def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
         mesh_k.setdefault(id(mesh), inv_arm.copy())
 
     raws = _raw_rests(build, plan, arm_world, mesh_k)
-    rests, lengths = _bone_rests(raws, plan.parents, opts.bone_axes != "FILE")
+    rests, lengths = bone_rests(raws, plan.parents, opts.bone_axes != "FILE")
 
     arm = build.track(bpy.data.armatures.new(plan.name))
     arm_ob = build.track(bpy.data.objects.new(plan.name, arm))
@@ -402,7 +280,9 @@ def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
         result.bone_names[id(frame)] = name
         if frame.name is not None:
             names_by_bone.setdefault(frame.name, name)
-        if name != frame.name:
+        if frame.name is None:
+            build.warn(f"an unnamed frame between bones became bone '{name}'")
+        elif name != frame.name:
             build.warn(f"bone '{frame.name}' is named '{name}' in Blender (names must be unique and short)")
 
     # Pose factors from the rests Blender really stores, all bones at once.
