@@ -344,7 +344,7 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             # Blender merges keys closer than 0.01 frame; such files usually store frame numbers.
             build.warn(f"AnimationSet '{set_name}': keys only {gaps.min():.3g} frames apart at "
                        f"{_tick_rate(build):g} ticks per second; if its key times are frame numbers, "
-                       "import with 'key times are frames' or set the tick rate")
+                       "import with 'Key Times Are Frames' or set 'Ticks per Second'")
         for anim in aset.animations:
             label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
             frame = frames_by_name.get(anim.target) if anim.target is not None else None

@@ -155,7 +155,7 @@ def test_tick_rates(importer, clean_scene, tps, opts, expected_last):
 def test_dense_ticks_warn(importer, clean_scene):
     keys = [AnimationKey(2, np.arange(5), np.arange(15, dtype=float).reshape(5, 3))]
     result = importer.import_scene(bpy.context, one_frame_scene(keys), importer.ImportOptions())
-    assert any("key times are frames" in w for w in result.warnings)
+    assert any("'Key Times Are Frames'" in w for w in result.warnings)
 
 
 @pytest.mark.parametrize(("options", "interp", "cyclic"), [
