@@ -29,6 +29,12 @@ def rows_from_faces(faces: FaceList, template: str = "MeshFace") -> Rows:
     """A FaceList as count-prefixed rows: ``n, i0, i1, ...`` per face."""
     sizes = np.asarray(faces.sizes, dtype=np.int64)
     n = len(sizes)
+    if n and np.all(sizes == sizes[0]):  # one polygon size: a table, no scatter
+        k = int(sizes[0])
+        table = np.empty((n, k + 1), dtype=np.asarray(faces.indices).dtype)
+        table[:, 0] = k
+        table[:, 1:] = np.asarray(faces.indices).reshape(n, k)
+        return Rows.of_width(template, table.reshape(-1), k + 1)
     starts = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(sizes + 1, out=starts[1:])
     flat = np.empty(int(starts[-1]), dtype=np.int64)

@@ -80,8 +80,12 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
     return bytes(out)
 
 
-def compress(payload: bytes, level: int = 6) -> bytes:
-    """MSZIP-encode ``payload``: the size field and 32 KiB blocks chained by dictionary."""
+def compress(payload: bytes, level: int = 1) -> bytes:
+    """MSZIP-encode ``payload``: the size field and 32 KiB blocks chained by dictionary.
+
+    Level 1 deflates five times faster than 6 for files a quarter larger; `.x` files are
+    written far more often than their size matters.
+    """
     parts = [struct.pack("<I", len(payload) + 16)]
     previous = b""
     for begin in range(0, len(payload), BLOCK_SIZE):

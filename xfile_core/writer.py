@@ -97,6 +97,8 @@ def _fixed_count(member: Member, count: int) -> int:
 def _variable_counts(rows: Rows, template: Template, layouts: _Layouts) -> np.ndarray:
     """The variable-array size of every element (0 for fixed-size structs)."""
     _, fixed = layouts.element(template, 0, "%f")
+    if rows.known_width is not None:
+        return np.full(len(rows), rows.known_width - len(fixed), dtype=np.int64)
     return np.diff(rows.starts) - len(fixed)
 
 
@@ -221,7 +223,7 @@ class _TextWriter:
         if n == 0:
             return ""
         flat = np.asarray(rows.flat)
-        _check_finite(flat.astype(np.float64), what)
+        _check_finite(flat, what)
         counts = _variable_counts(rows, template, self.layouts)
         first = int(counts[0])
         if np.all(counts == first):
@@ -314,13 +316,10 @@ class _BinaryWriter:
             else:
                 merged.append((kind, [values]))
         for kind, parts in merged:
-            values = np.concatenate(parts) if len(parts) > 1 else parts[0]
-            if kind == "i":
-                data = (np.asarray(values).astype(np.int64) & 0xFFFFFFFF).astype("<u4")
-                self.out.append(struct.pack("<HI", 6, len(data)) + data.tobytes())
-            else:
-                data = np.asarray(values, dtype=np.float64).astype(self.float_dtype)
-                self.out.append(struct.pack("<HI", 7, len(data)) + data.tobytes())
+            # Integers cast to uint32 wrap negatives to two's complement, as SDWORD expects.
+            code, dtype = (6, np.dtype("<u4")) if kind == "i" else (7, self.float_dtype)
+            self.out.append(struct.pack("<HI", code, sum(len(p) for p in parts)))
+            self.out.extend(np.asarray(p).astype(dtype, copy=False).tobytes() for p in parts)
         self.pending = []
 
     def template(self, t: Template) -> None:
@@ -423,7 +422,7 @@ class _BinaryWriter:
         if n == 0:
             return
         flat = np.asarray(rows.flat)
-        _check_finite(flat.astype(np.float64), what)
+        _check_finite(flat, what)
         counts = _variable_counts(rows, template, self.layouts)
         if np.all(counts == counts[0]):
             kinds = self.layouts.element(template, int(counts[0]), "%f")[1] * n
@@ -433,35 +432,61 @@ class _BinaryWriter:
         if not mask.any() or mask.all():
             self.numbers("f" if mask.all() else "i", flat)
             return
+        width = rows.width
+        if width:
+            self._interleaved(flat.reshape(n, width), mask[:width])
+            return
         cuts = np.flatnonzero(np.diff(mask.astype(np.int8))) + 1
         bounds = [0, *cuts.tolist(), len(flat)]
         for a, b in itertools.pairwise(bounds):
             self.numbers("f" if mask[a] else "i", flat[a:b])
 
+    def _interleaved(self, table: np.ndarray, is_float: np.ndarray) -> None:
+        """Rows that mix integers and floats (TimedFloatKeys: time, n, values...) as alternating
+        integer and float lists, built for all rows at once through one structured array."""
+        self.flush()
+        cuts = [0, *(np.flatnonzero(np.diff(is_float.astype(np.int8))) + 1).tolist(), len(is_float)]
+        runs = [(a, b, bool(is_float[a])) for a, b in itertools.pairwise(cuts)]
+        fields = []
+        for i, (a, b, floating) in enumerate(runs):
+            dtype = self.float_dtype if floating else np.dtype("<u4")
+            fields += [(f"c{i}", "<u2"), (f"n{i}", "<u4"), (f"v{i}", dtype, (b - a,))]
+        out = np.empty(len(table), dtype=np.dtype(fields))
+        for i, (a, b, floating) in enumerate(runs):
+            out[f"c{i}"] = 7 if floating else 6
+            out[f"n{i}"] = b - a
+            out[f"v{i}"] = table[:, a:b]
+        self.out.append(out.tobytes())
 
-def _binary_payload(doc: Document, registry: TemplateRegistry, float_size: int) -> bytes:
+
+def _binary_chunks(doc: Document, registry: TemplateRegistry, float_size: int) -> list[bytes]:
     writer = _BinaryWriter(registry, float_size)
     for template in _used_templates(doc, registry):
         writer.template(template)
     writer.objects(doc.objects)
     writer.flush()
-    return b"".join(writer.out)
+    return writer.out
 
 
 # -- entry points ----------------------------------------------------------------------------------
-def write_tree_bytes(doc: Document, format: str = "txt", float_size: int = 32) -> bytes:
-    """Serialize a tree in the given encoding."""
+def _encode_chunks(doc: Document, format: str, float_size: int) -> list[bytes]:
+    """The file as a list of byte strings (joined only by whoever needs one buffer)."""
     _check_options(format, float_size)
     registry = doc.registry or standard_registry()
     version = doc.header.version if doc.header.version in VERSIONS else "0303"
     header = Header(version=version, format=format, float_size=float_size)
     if header.is_binary:
-        payload = _binary_payload(doc, registry, float_size)
+        chunks = _binary_chunks(doc, registry, float_size)
     else:
-        payload = b"\n" + _text_payload(doc, registry, float_size)
+        chunks = [b"\n", _text_payload(doc, registry, float_size)]
     if header.is_compressed:
-        payload = compress(payload)
-    return header.to_bytes() + payload
+        chunks = [compress(b"".join(chunks))]
+    return [header.to_bytes(), *chunks]
+
+
+def write_tree_bytes(doc: Document, format: str = "txt", float_size: int = 32) -> bytes:
+    """Serialize a tree in the given encoding."""
+    return b"".join(_encode_chunks(doc, format, float_size))
 
 
 def write_bytes(scene: Scene, format: str = "txt", float_size: int = 32) -> bytes:
@@ -473,12 +498,14 @@ def write_bytes(scene: Scene, format: str = "txt", float_size: int = 32) -> byte
 
 def write_tree(path: str | os.PathLike, doc: Document, format: str = "txt", float_size: int = 32) -> None:
     """Write a tree to ``path`` atomically."""
-    _atomic_write(path, write_tree_bytes(doc, format, float_size))
+    _atomic_write(path, _encode_chunks(doc, format, float_size))
 
 
 def write_file(path: str | os.PathLike, scene: Scene, format: str = "txt", float_size: int = 32) -> None:
     """Write a scene to ``path`` atomically: an existing file is replaced only by a complete one."""
-    _atomic_write(path, write_bytes(scene, format, float_size))
+    from .encode import encode_scene
+
+    _atomic_write(path, _encode_chunks(encode_scene(scene), format, float_size))
 
 
 def _file_mode(path: str) -> int:
@@ -491,7 +518,7 @@ def _file_mode(path: str) -> int:
         return 0o666 & ~umask
 
 
-def _atomic_write(path: str | os.PathLike, data: bytes) -> None:
+def _atomic_write(path: str | os.PathLike, chunks: list[bytes]) -> None:
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
@@ -501,7 +528,7 @@ def _atomic_write(path: str | os.PathLike, data: bytes) -> None:
         fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
         with os.fdopen(fd, "wb") as f:
             fd = -1
-            f.write(data)
+            f.writelines(chunks)
         os.chmod(tmp, _file_mode(path))
         os.replace(tmp, path)
         tmp = ""
