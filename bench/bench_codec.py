@@ -21,9 +21,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from generate import grid_scene  # noqa: E402
+from generate import grid_scene
 
-from xfile_core import read_file, write_file  # noqa: E402
+from xfile_core import read_file, write_file
 
 FORMATS = ("txt", "bin", "tzip", "bzip")
 
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
             scene = grid_scene(n, skinned=skinned)
             for fmt in FORMATS:
                 path = workdir / f"{'skinned' if skinned else 'grid'}_{n}_{fmt}.x"
-                write = best_of(args.repeat, lambda p=path, f=fmt: write_file(p, scene, f, 32))
+                write = best_of(args.repeat, lambda p=path, f=fmt, s=scene: write_file(p, s, f, 32))
                 read = best_of(args.repeat, lambda p=path: read_file(p))
                 mb = path.stat().st_size / 1e6
                 theirs = assimp_seconds(path, args.repeat) if fmt in ("txt", "bin", "bzip") else None
