@@ -160,17 +160,30 @@ def _mesh_frames(build: ImportBuild, plan: SkeletonPlan) -> list[tuple[Mesh, bpy
 
 def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
                mesh_k: dict[int, np.ndarray]) -> list[np.ndarray]:
-    """The bind matrix of every bone in armature space (may carry scale)."""
+    """The bind matrix of every bone in armature space (may carry scale).
+
+    The first mesh naming a bone defines its bind. A later mesh sharing bones is placed where
+    those binds put it (``K = bind · cv(Offset)``), which is where the file's skinning puts it
+    whatever its frame says; offsets that disagree between bones cannot all hold: warned.
+    """
     cv = converter_for(build)
     offsets: dict[str, np.ndarray] = {}
     for mesh in plan.meshes:
         k = mesh_k.get(id(mesh))
         if k is None:
             continue
-        for sw in mesh.skin_weights:
-            if sw.bone not in offsets:
-                off = cv(np.asarray(sw.offset, dtype=np.float64))
-                offsets[sw.bone] = k @ affine_inverse(off)
+        offs = {sw.bone: cv(np.asarray(sw.offset, dtype=np.float64)) for sw in mesh.skin_weights}
+        shared = [offsets[b] @ offs[b] for b in offs if b in offsets]
+        if shared:
+            k = shared[0]
+            mesh_k[id(mesh)] = k
+            scale = max(1.0, float(np.abs(k).max()))
+            if any(np.abs(other - k).max() > 1e-5 * scale for other in shared[1:]):
+                build.warn(f"mesh '{mesh.name}': its SkinWeights offsets disagree with another mesh's "
+                           "bind pose for shared bones; some of its vertices may deform differently")
+        for bone, off in offs.items():
+            if bone not in offsets:
+                offsets[bone] = k @ affine_inverse(off)
     raws: list[np.ndarray] = []
     for frame, par in zip(plan.bones, plan.parents, strict=True):
         if frame.name in offsets:

@@ -329,3 +329,18 @@ def test_two_separate_characters_give_two_armatures(importer, clean_scene):
         ["B_FIRESPOT", "B_Hips", "B_Spine"], ["FIRESPOT", "Hips", "Spine"]]
     np.testing.assert_allclose(evaluated_world(bpy.data.objects["B_Body"]), expected_skin(scene, mesh2),
                                atol=1e-5)
+
+
+def test_two_meshes_sharing_bones_deform_as_the_file_says(importer, clean_scene):
+    # The second mesh's offsets ignore its own frame (as some exporters write them): the skin
+    # goes where Offset · BoneWorld puts it, not where the frame would.
+    scene, mesh = rig(pose_spine=rot_z(25) @ translation(0, 1, 0))
+    copies = [SkinWeights(sw.bone, sw.indices, sw.weights, sw.offset) for sw in mesh.skin_weights]
+    second = Mesh(name="Cape", positions=mesh.positions + 0.1, faces=mesh.faces, skin_weights=copies)
+    scene.frames.append(Frame("CapeFrame", translation(3, 0, 0), meshes=[second]))
+    result = do_import(importer, scene)
+    assert not [w for w in result.warnings if "disagree" in w]
+    for name, m in (("Body", mesh), ("CapeFrame", second)):
+        got = evaluated_world(bpy.data.objects[name])
+        np.testing.assert_allclose(got, expected_skin(scene, m), atol=1e-5)
+    assert len([o for o in bpy.data.objects if o.type == "ARMATURE"]) == 1
