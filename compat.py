@@ -58,6 +58,22 @@ def _split_fans_at_zero_area_faces(me: bpy.types.Mesh) -> None:
     sharp_attr.data.foreach_set("value", sharp)
 
 
+def set_custom_vertex_normals(me: bpy.types.Mesh, vertex_normals: np.ndarray) -> None:
+    """Custom normals given per vertex (every corner of a vertex shares it); (vertices, 3), unit."""
+    normals = np.ascontiguousarray(vertex_normals, dtype=np.float32).reshape(-1, 3)
+    if len(normals) != len(me.vertices):
+        raise ValueError(f"{len(normals)} normals for {len(me.vertices)} vertices")
+    if HAS_CUSTOM_NORMAL_ATTRIBUTE:
+        attr = me.attributes.get("custom_normal")
+        if attr is not None:
+            me.attributes.remove(attr)
+        attr = me.attributes.new("custom_normal", "FLOAT_VECTOR", "POINT")
+        attr.data.foreach_set("vector", normals.ravel())
+        return
+    _split_fans_at_zero_area_faces(me)
+    me.normals_split_custom_set_from_vertices(normals)
+
+
 def has_custom_normals(me: bpy.types.Mesh) -> bool:
     """True when ``me`` carries custom normals (both versions)."""
     return bool(me.has_custom_normals)

@@ -31,7 +31,8 @@ class MeshArrays:
     positions: np.ndarray  # (V, 3) float32
     loop_start: np.ndarray  # (F,) int32
     corner_vert: np.ndarray  # (C,) int32
-    normals: np.ndarray | None = None  # (C, 3) float32, unit
+    normals: np.ndarray | None = None  # (C, 3) float32, unit; None when vertex_normals says it all
+    vertex_normals: np.ndarray | None = None  # (V, 3) float32 when every vertex has one normal
     uv_layers: list[tuple[str, np.ndarray]] = field(default_factory=list)  # (C, 2) float32, v up
     colors: np.ndarray | None = None  # (V, 4) float32, point domain
     point_attributes: list[tuple[str, np.ndarray]] = field(default_factory=list)  # (V, k) float32
@@ -218,11 +219,20 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
     file_corner = reverse(indices)
 
     # 3. per-corner data through the file's vertex (or normal) index.
-    normals = None
+    normals = vertex_normals = None
     if use_normals:
         nidx = _normal_indices(mesh, keep, label, warn)
         if nidx is not None:
-            normals = to_blender_dirs(mesh.normals.vectors)[reverse(nidx)]
+            vectors = to_blender_dirs(mesh.normals.vectors)
+            n_blender = n_vertices if first is None else len(first)
+            if first is None and np.array_equal(nidx, indices):
+                # Normals indexed like the positions (207 corpus meshes): one per vertex.
+                vertex_normals = _fit_rows(vectors, n_vertices)
+            else:
+                normals = vectors[reverse(nidx)]
+                vertex_normals = _single_normal_per_vertex(normals, corner_vert, n_blender)
+                if vertex_normals is not None:
+                    normals = None
     uv_layers = []
     uv_sets, other_sets = _per_vertex_sets(mesh, n_vertices, label, warn)
     for name, uv in uv_sets:
@@ -249,6 +259,7 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
         loop_start=loop_start,
         corner_vert=corner_vert,
         normals=None if normals is None else np.ascontiguousarray(normals, dtype=np.float32),
+        vertex_normals=vertex_normals,
         uv_layers=uv_layers,
         colors=colors,
         point_attributes=point_attributes,
@@ -256,6 +267,18 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
         vertex_map=vertex_map,
         dropped_faces=dropped,
     )
+
+
+def _single_normal_per_vertex(normals: np.ndarray, corner_vert: np.ndarray,
+                              n_vertices: int) -> np.ndarray | None:
+    """(V, 3) normals when all corners of each vertex share one normal, else None.
+
+    Per-vertex custom normals are much cheaper for Blender to store (4.2:
+    ``normals_split_custom_set_from_vertices`` is 2.5x faster; 5.0: a point attribute).
+    """
+    per_vertex = np.zeros((n_vertices, 3), dtype=np.float32)
+    per_vertex[corner_vert] = normals
+    return per_vertex if np.array_equal(per_vertex[corner_vert], normals) else None
 
 
 def _safe_take(table: np.ndarray, indices: np.ndarray) -> np.ndarray:

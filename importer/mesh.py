@@ -83,7 +83,9 @@ def create_mesh(build: ImportBuild, name: str, a: geometry.MeshArrays) -> bpy.ty
     if a.material_index is not None and n_faces and a.material_index.any():
         attr = me.attributes.get("material_index") or me.attributes.new("material_index", "INT", "FACE")
         attr.data.foreach_set("value", a.material_index)
-    if a.normals is not None and n_corners:
+    if a.vertex_normals is not None and n_corners:
+        compat.set_custom_vertex_normals(me, a.vertex_normals)
+    elif a.normals is not None and n_corners:
         compat.set_custom_normals(me, a.normals)
     return me
 

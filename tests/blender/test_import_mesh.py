@@ -17,6 +17,9 @@ from test_import_support import (
     uvs,
 )
 
+# 4.2 stores a custom normal as two 16-bit angles in its fan's frame: up to ~3e-4 off.
+NORMAL_TOL = 1e-3
+
 # A triangle that faces the DirectX camera (towards -Z): D3D front faces wind clockwise
 # as the camera sees them, so the numeric cross product (v1-v0) x (v2-v0) is (0, 0, -1).
 TRIANGLE = """
@@ -76,7 +79,7 @@ def test_winding_keeps_the_front_face_facing_front(addon, clean_scene, xdir):
     me = only_mesh()
     # The file's up becomes Blender's up, its camera direction (-Z) Blender's front view (-Y).
     np.testing.assert_allclose(face_normals(me), [[0, -1, 0]], atol=1e-6)
-    np.testing.assert_allclose(corner_normals(me), [[0, -1, 0]] * 3, atol=1e-4)
+    np.testing.assert_allclose(corner_normals(me), [[0, -1, 0]] * 3, atol=NORMAL_TOL)
     # Each corner still shows the vertex it had: the corner order is reversed, not the data.
     assert sorted(corner_verts(me).tolist()) == [0, 1, 2]
 
@@ -103,9 +106,33 @@ Mesh Q {
     file_normals = np.array([[0.6, 0, -0.8], [0, 0.6, -0.8], [-0.6, 0, -0.8], [0, -0.6, -0.8]])
     normal_of_vertex = {3: 0, 2: 1, 1: 2, 0: 3}  # corner k of the face: vertex faces[k], normal k
     expected = [file_to_blender(file_normals[normal_of_vertex[v]]) for v in corner_verts(me)]
-    # 4.2 stores custom normals as two 16-bit angles: about 3e-5 of precision.
-    np.testing.assert_allclose(corner_normals(me), expected, atol=1e-4)
+    np.testing.assert_allclose(corner_normals(me), expected, atol=NORMAL_TOL)
     np.testing.assert_allclose(face_normals(me), [[0, -1, 0]], atol=1e-6)
+
+
+def test_split_normals_at_a_hard_edge_stay_per_corner(addon, clean_scene, xdir):
+    # Two faces share vertices 1 and 2 but each face has its own normal there: a hard edge.
+    body = """
+Mesh Hinge {
+  4;
+  0.0;0.0;0.0;, 1.0;0.0;0.0;, 1.0;1.0;0.0;, 2.0;0.0;-1.0;;
+  2;
+  3;0,2,1;,
+  3;1,2,3;;
+  MeshNormals {
+    2;
+    0.0;0.0;1.0;, 0.7071068;0.0;0.7071068;;
+    2;
+    3;0,0,0;,
+    3;1,1,1;;
+  }
+}
+"""
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    n = corner_normals(me)
+    np.testing.assert_allclose(n[:3], [file_to_blender([0, 0, 1])] * 3, atol=NORMAL_TOL)
+    np.testing.assert_allclose(n[3:], [file_to_blender([0.7071068, 0, 0.7071068])] * 3, atol=NORMAL_TOL)
 
 
 def test_file_normals_can_be_ignored(addon, clean_scene, xdir):
@@ -351,4 +378,4 @@ Mesh Tip {
     normal_of_vertex = {0: 0, 1: 1, 3: 2}  # in the real face
     real = slice(3, 6)  # polygon 1
     expected = [file_to_blender(file_n[normal_of_vertex[v]]) for v in cv[real]]
-    np.testing.assert_allclose(n[real], expected, atol=1e-3)
+    np.testing.assert_allclose(n[real], expected, atol=NORMAL_TOL)
