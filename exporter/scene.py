@@ -158,6 +158,7 @@ class _Tree:
         self.skin = skin
         self.children: dict[object, list[tuple[str, object]]] = {}
         self.merged: dict[object, bpy.types.Object] = {}  # bone key -> object written in that frame
+        self.parent: dict[object, object] = {}  # node -> parent node (None: top level)
         for o in exported:
             bone = self._bone_twin(o)
             if bone is not None:
@@ -170,11 +171,15 @@ class _Tree:
                 for bone in o.data.bones:
                     parent = (armature.bone_key(o, bone.parent.name) if bone.parent
                               else self.frame_parent(o))
-                    self.children.setdefault(parent, []).append((bone.name, armature.bone_key(o, bone.name)))
+                    self._add(parent, bone.name, armature.bone_key(o, bone.name))
             else:
-                self.children.setdefault(self.frame_parent(o), []).append((o.name, o.as_pointer()))
+                self._add(self.frame_parent(o), o.name, o.as_pointer())
         for lst in self.children.values():
             lst.sort(key=lambda item: item[0])
+
+    def _add(self, parent: object, name: str, key: object) -> None:
+        self.parent[key] = parent
+        self.children.setdefault(parent, []).append((name, key))
 
     def _bone_twin(self, ob: bpy.types.Object) -> object:
         """The bone whose frame held this object's mesh in the file, or None.
@@ -214,6 +219,56 @@ class _Tree:
         return p.as_pointer()
 
 
+class FramePoser:
+    """World and local (Blender, column-vector) matrices of the tree's nodes in one evaluated state.
+
+    A bone frame's world is ``ArmWorld · PoseBone.matrix · C`` with a constant correction
+    ``C`` (identity, except for a bone whose frame takes a split-off object's world: see
+    ``_Tree._bone_twin``), so that animation samples stay consistent with the skin offsets.
+    """
+
+    def __init__(self, tree: _Tree, dg, corrections: dict[object, np.ndarray] | None = None) -> None:
+        self.tree = tree
+        self.dg = dg
+        self.corrections = corrections if corrections is not None else {}
+        self._worlds: dict[object, np.ndarray] = {}
+
+    def pose_world(self, key) -> np.ndarray:
+        """A bone's posed world, without the correction."""
+        arm_eval = self.tree.obs[key[1]].evaluated_get(self.dg)
+        return _world(arm_eval) @ armature.bone_pose(arm_eval, key[2])
+
+    def world(self, key) -> np.ndarray:
+        """The world matrix written for a node's frame."""
+        if key not in self._worlds:
+            if isinstance(key, tuple):
+                w = self.pose_world(key)
+                c = self.corrections.get(key)
+                self._worlds[key] = w if c is None else w @ c
+            else:
+                self._worlds[key] = _world(self.tree.obs[key].evaluated_get(self.dg))
+        return self._worlds[key]
+
+    def local(self, key) -> np.ndarray:
+        """The node's frame matrix relative to its parent frame."""
+        parent_key = self.tree.parent[key]
+        parent_world = None if parent_key is None else self.world(parent_key)
+        world = self.world(key)
+        if isinstance(key, tuple):
+            return world if parent_world is None else _solve(parent_world, world)
+        ob = self.tree.obs[key]
+        direct = parent_key is not None and not isinstance(parent_key, tuple) and \
+            self.tree.obs[parent_key] is ob.parent
+        return _local_matrix(ob, ob.evaluated_get(self.dg), world, parent_world, direct)
+
+
+def twin_corrections(tree: _Tree, dg) -> dict[object, np.ndarray]:
+    """``C`` per bone whose frame holds a split-off object: its world is the object's now."""
+    poser = FramePoser(tree, dg)
+    return {key: _solve(poser.pose_world(key), _world(ob.evaluated_get(dg)))
+            for key, ob in tree.merged.items()}
+
+
 def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     """The model Scene of ``objects`` (originals; their evaluated state is read)."""
     for ob in objects:
@@ -221,22 +276,11 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
             ob.update_from_editmode()  # the evaluated depsgraph and ob.data both need the edit
     dg = build.context.evaluated_depsgraph_get()
     tree = _Tree(_exported_set(objects), build.options.export_skin)
+    corrections = twin_corrections(tree, dg)
+    poser = FramePoser(tree, dg, corrections)
     scene = Scene()
-    worlds: dict[object, np.ndarray] = {}
+    frames: dict[object, Frame] = {}
     count = 0
-
-    def world_of(key) -> np.ndarray:
-        if key not in worlds:
-            if isinstance(key, tuple):
-                twin = tree.merged.get(key)
-                if twin is not None:  # the frame the importer split: its world is the object's
-                    worlds[key] = _world(twin.evaluated_get(dg))
-                else:
-                    arm_eval = tree.obs[key[1]].evaluated_get(dg)
-                    worlds[key] = _world(arm_eval) @ armature.bone_pose(arm_eval, key[2])
-            else:
-                worlds[key] = _world(tree.obs[key].evaluated_get(dg))
-        return worlds[key]
 
     def bone_frame_name(arm_ob: bpy.types.Object, name: str) -> str:
         return build.frame_names.name_for(armature.bone_key(arm_ob, name), name)
@@ -248,40 +292,39 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         skin = None
         if arm_ob is not None:
             skin = (arm_ob, arm_ob.evaluated_get(dg), world, lambda name, a=arm_ob: bone_frame_name(a, name),
-                    lambda name, a=arm_ob: world_of(armature.bone_key(a, name)))
+                    lambda name, a=arm_ob: poser.world(armature.bone_key(a, name)))
         mesh = object_mesh(build, ob, ob.evaluated_get(dg), dg, skin)
         if mesh is not None:
             frame.meshes.append(mesh)
 
-    def make(key, parent_key) -> Frame:
+    def make(key) -> Frame:
         nonlocal count
-        parent_world = None if parent_key is None else world_of(parent_key)
-        world = world_of(key)
+        local = poser.local(key)
         if isinstance(key, tuple):  # a bone
             arm_ob = tree.obs[key[1]]
-            local = world if parent_world is None else _solve(parent_world, world)
             frame = Frame(name=bone_frame_name(arm_ob, key[2]), matrix=build.file_matrix(local))
             twin = tree.merged.get(key)
             if twin is not None:
-                add_mesh(frame, twin, world_of(twin.as_pointer()))
+                add_mesh(frame, twin, poser.world(key))
         else:
             ob = tree.obs[key]
-            ob_eval = ob.evaluated_get(dg)
-            direct = parent_key is not None and not isinstance(parent_key, tuple) and \
-                tree.obs[parent_key] is ob.parent
-            local = _local_matrix(ob, ob_eval, world, parent_world, direct)
             frame = Frame(name=build.frame_names.name_for(key, ob.get("x_name", ob.name)),
                           matrix=build.file_matrix(local))
-            add_mesh(frame, ob, world)
+            add_mesh(frame, ob, poser.world(key))
+        frames[key] = frame
         build.stats.frames += 1
         count += 1
         build.progress(count)
         for _, child in tree.children.get(key, []):
-            frame.children.append(make(child, key))
+            frame.children.append(make(child))
         return frame
 
     for _, key in tree.children.get(None, []):
-        scene.frames.append(make(key, None))
+        scene.frames.append(make(key))
+    if build.options.export_animation:
+        from . import animation
+
+        animation.add_animation(build, scene, tree, frames, corrections)
     return scene
 
 

@@ -1,0 +1,156 @@
+"""Animation -> one AnimationSet with rotation, scale and position keys per animated frame.
+
+What is exported is what plays: the scene is sampled at every whole frame of the
+animated objects' action ranges (``scene.frame_set``, then the current frame is put
+back), so actions, NLA, constraints and drivers all count. Each sample is the frame's
+local matrix in file space, split into the importer's ``Local = S · R · T`` (row
+vectors): scale from the row lengths, R as the stored (w, x, y, z) whose Hamilton matrix
+is the normalized block as written (FORMAT.md §6), T from row 3.
+
+Animated frames: objects with animation data (an action or NLA tracks), and every bone
+of an armature that has them. Time: AnimTicksPerSecond is the scene's frame rate when it
+is a whole number, so a key's tick is its frame; otherwise 4800 ticks per second.
+Not done: one AnimationSet per action or NLA track (only what plays now is written).
+"""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+
+from ..xfile_core.model import (
+    KEY_POSITION,
+    KEY_ROTATION,
+    KEY_SCALE,
+    Animation,
+    AnimationKey,
+    AnimationSet,
+    Frame,
+    Scene,
+)
+from .names import NameTable
+
+FALLBACK_TICKS_PER_SECOND = 4800
+
+
+def _is_animated(ob: bpy.types.Object) -> bool:
+    ad = ob.animation_data
+    return ad is not None and (ad.action is not None or len(ad.nla_tracks) > 0 or len(ad.drivers) > 0)
+
+
+def animated_keys(tree) -> list:
+    """Nodes of the frame tree whose local matrix is animated."""
+    keys = []
+    for key in tree.parent:
+        ob = tree.obs[key[1]] if isinstance(key, tuple) else tree.obs[key]
+        if _is_animated(ob):
+            keys.append(key)
+    return keys
+
+
+def frame_range(obs: list[bpy.types.Object], scene: bpy.types.Scene) -> tuple[int, int]:
+    """Whole frames covering every animated object's action (the scene range without actions)."""
+    lo, hi = math.inf, -math.inf
+    for ob in obs:
+        ad = ob.animation_data
+        actions = [ad.action] if ad.action is not None else []
+        actions += [s.action for t in ad.nla_tracks for s in t.strips if s.action is not None]
+        for act in actions:
+            a, b = act.frame_range
+            lo, hi = min(lo, a), max(hi, b)
+    if lo is math.inf:
+        return scene.frame_start, scene.frame_end
+    return math.floor(lo), math.ceil(hi)
+
+
+def matrices_to_srt(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(quaternions w,x,y,z, scales, positions) of (n, 4, 4) row-vector file matrices S · R · T."""
+    block = m[:, :3, :3]
+    scale = np.linalg.norm(block, axis=2)
+    rot = block / np.where(scale > 0, scale, 1.0)[:, :, None]
+    mirror = np.linalg.det(rot) < 0  # a mirror goes into the scale, R stays a rotation
+    scale[mirror, 0] *= -1
+    rot[mirror, 0] *= -1
+    return rotation_to_quaternion(rot), scale, m[:, 3, :3].copy()
+
+
+def rotation_to_quaternion(r: np.ndarray) -> np.ndarray:
+    """(w, x, y, z) whose Hamilton (column-vector) matrix is each (3, 3) of ``r``; sign-continuous."""
+    n = len(r)
+    q = np.empty((n, 4))
+    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    # Shepperd's method: pick the largest of w, x, y, z to divide by, per matrix.
+    cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
+    which = np.argmax(cand, axis=1)
+    for k in range(4):
+        sel = which == k
+        if not sel.any():
+            continue
+        a = r[sel]
+        if k == 0:
+            s = np.sqrt(1.0 + tr[sel]) * 2.0
+            q[sel] = np.stack([0.25 * s, (a[:, 2, 1] - a[:, 1, 2]) / s, (a[:, 0, 2] - a[:, 2, 0]) / s,
+                               (a[:, 1, 0] - a[:, 0, 1]) / s], axis=1)
+        elif k == 1:
+            s = np.sqrt(1.0 + a[:, 0, 0] - a[:, 1, 1] - a[:, 2, 2]) * 2.0
+            q[sel] = np.stack([(a[:, 2, 1] - a[:, 1, 2]) / s, 0.25 * s, (a[:, 0, 1] + a[:, 1, 0]) / s,
+                               (a[:, 0, 2] + a[:, 2, 0]) / s], axis=1)
+        elif k == 2:
+            s = np.sqrt(1.0 + a[:, 1, 1] - a[:, 0, 0] - a[:, 2, 2]) * 2.0
+            q[sel] = np.stack([(a[:, 0, 2] - a[:, 2, 0]) / s, (a[:, 0, 1] + a[:, 1, 0]) / s, 0.25 * s,
+                               (a[:, 1, 2] + a[:, 2, 1]) / s], axis=1)
+        else:
+            s = np.sqrt(1.0 + a[:, 2, 2] - a[:, 0, 0] - a[:, 1, 1]) * 2.0
+            q[sel] = np.stack([(a[:, 1, 0] - a[:, 0, 1]) / s, (a[:, 0, 2] + a[:, 2, 0]) / s,
+                               (a[:, 1, 2] + a[:, 2, 1]) / s, 0.25 * s], axis=1)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    # The same rotation either sign: keep neighbours on the same side so slerp takes the short way.
+    if n > 1:
+        flip = np.cumsum(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0) % 2 == 1
+        q[1:][flip] *= -1
+    return q
+
+
+def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
+                  corrections: dict[object, np.ndarray]) -> None:
+    """Sample what plays into ``model.animation_sets`` (see the module docstring)."""
+    from .scene import FramePoser
+
+    keys = animated_keys(tree)
+    if not keys:
+        return
+    context = build.context
+    scene = context.scene
+    obs = list({id(o): o for o in (tree.obs[k[1]] if isinstance(k, tuple) else tree.obs[k]
+                                   for k in keys)}.values())
+    first, last = frame_range(obs, scene)
+    fps = scene.render.fps / scene.render.fps_base
+    tps = round(fps) if abs(fps - round(fps)) < 1e-9 else FALLBACK_TICKS_PER_SECOND
+    sampled = np.arange(first, last + 1)
+    mats = {k: np.empty((len(sampled), 4, 4)) for k in keys}
+    before, sub = scene.frame_current, scene.frame_subframe
+    try:
+        for i, f in enumerate(sampled):
+            scene.frame_set(int(f))
+            poser = FramePoser(tree, context.evaluated_depsgraph_get(), corrections)
+            for k in keys:
+                mats[k][i] = build.file_matrix(poser.local(k))
+    finally:
+        scene.frame_set(before, subframe=sub)  # the user's frame, as it was
+
+    ticks = np.round(sampled * (tps / fps)).astype(np.int64)
+    names = NameTable("animation", build.warn)
+    # The set is named after the first action by object name (deterministic, not view-layer order).
+    active = next((o.animation_data.action for o in sorted(obs, key=lambda o: o.name)
+                   if o.animation_data.action is not None), None)
+    aset = AnimationSet(name=names.name_for("set", active.name if active else "Animation"))
+    for k in keys:
+        q, s, t = matrices_to_srt(mats[k])
+        aset.animations.append(Animation(
+            target=frames[k].name,
+            keys=[AnimationKey(KEY_ROTATION, ticks.copy(), q), AnimationKey(KEY_SCALE, ticks.copy(), s),
+                  AnimationKey(KEY_POSITION, ticks.copy(), t)]))
+    model.animation_sets.append(aset)
+    model.ticks_per_second = tps

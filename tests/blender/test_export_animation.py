@@ -1,0 +1,113 @@
+"""Animation export: what plays is sampled into one AnimationSet, and the importer plays it back."""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+from test_export_common import cube_object, export, link, mod, rot
+from test_export_skin import deformed_world, rig
+
+
+def key_object(ob, frame, loc, rot_deg, scale=(1.0, 1.0, 1.0)):
+    ob.location = loc
+    ob.rotation_euler = rot(*rot_deg)
+    ob.scale = scale
+    for path in ("location", "rotation_euler", "scale"):
+        ob.keyframe_insert(path, frame=frame)
+
+
+def worlds_at(frames, names):
+    out = {}
+    scene = bpy.context.scene
+    for f in frames:
+        scene.frame_set(f)
+        out[f] = {n: np.array(bpy.data.objects[n].matrix_world) for n in names}
+    return out
+
+
+def reimport(addon, path):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    result = mod(addon, "importer").import_file(bpy.context, str(path))
+    bpy.context.view_layer.update()
+    return result
+
+
+def test_object_animation_round_trip(addon, clean_scene, xdir):
+    parent = link(bpy.data.objects.new("Spinner", None))
+    key_object(parent, 1, (0, 0, 0), (0, 0, 0))
+    key_object(parent, 12, (2, 0, 1), (0, 0, 90))
+    child = cube_object("Box")
+    child.parent = parent
+    key_object(child, 1, (1, 0, 0), (0, 0, 0))
+    key_object(child, 6, (1, 2, 0), (30, 0, 0), (1.0, 2.0, 1.0))
+    key_object(child, 12, (0, 0, 3), (0, 45, 0))
+    still = cube_object("Still")
+    still.location = (5, 5, 5)
+    bpy.context.scene.frame_set(4)
+    frames = [1, 3, 6, 9, 12]
+    before = worlds_at(frames, ["Spinner", "Box", "Still"])
+    bpy.context.scene.frame_set(4)
+    path = xdir / "anim.x"
+    result = export(addon, path, format="bin", float_size=64)
+    assert result.warnings == []
+    assert bpy.context.scene.frame_current == 4  # the user's frame is put back
+
+    model = mod(addon, "xfile_core").read_file(str(path))
+    (aset,) = model.animation_sets
+    assert aset.name == "BoxAction"
+    assert model.ticks_per_second == 24
+    targets = sorted(a.target for a in aset.animations)
+    assert targets == ["Box", "Spinner"]  # Still is not animated
+    anim = next(a for a in aset.animations if a.target == "Box")
+    assert [k.key_type for k in anim.keys] == [0, 1, 2]
+    assert anim.keys[0].times.tolist() == list(range(1, 13))
+    np.testing.assert_allclose(np.linalg.norm(anim.keys[0].values, axis=1), 1.0, atol=1e-9)
+
+    reimport(addon, path)
+    after = worlds_at(frames, ["Spinner", "Box", "Still"])
+    for f in frames:
+        for n in ("Spinner", "Box", "Still"):
+            np.testing.assert_allclose(after[f][n], before[f][n], atol=1e-5, err_msg=f"{n} at frame {f}")
+
+
+def test_armature_animation_round_trip(addon, clean_scene, xdir):
+    arm_ob, box = rig(pose=False)
+    fore = arm_ob.pose.bones["Fore"]
+    fore.rotation_mode = "XYZ"
+    for f, angle in ((1, 0), (8, 60), (16, -30)):
+        fore.rotation_euler = rot(angle, 0, 0)
+        fore.keyframe_insert("rotation_euler", frame=f)
+    upper = arm_ob.pose.bones["Upper"]
+    for f, y in ((1, 0.0), (16, 1.0)):
+        upper.location = (0.0, y, 0.0)
+        upper.keyframe_insert("location", frame=f)
+    frames = [1, 5, 8, 12, 16]
+    before = {}
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        before[f] = deformed_world(box)
+    bpy.context.scene.frame_set(1)
+    path = xdir / "rig_anim.x"
+    export(addon, path, format="bin", float_size=64)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    assert sorted(a.target for a in model.animation_sets[0].animations) == ["Fore", "Upper"]
+
+    reimport(addon, path)
+    box2 = bpy.data.objects["Arm"]
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        np.testing.assert_allclose(deformed_world(box2), before[f], atol=1e-4, err_msg=f"frame {f}")
+
+
+def test_no_animation_option_and_static_scene(addon, clean_scene, xdir):
+    ob = cube_object("Box")
+    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
+    key_object(ob, 5, (1, 0, 0), (0, 0, 0))
+    path = xdir / "off.x"
+    export(addon, path, export_animation=False)
+    assert mod(addon, "xfile_core").read_file(str(path)).animation_sets == []
+    bpy.ops.wm.read_homefile(use_empty=True)
+    cube_object("Static")
+    export(addon, path)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    assert model.animation_sets == [] and model.ticks_per_second is None
