@@ -52,15 +52,17 @@ def bad_faces(sizes: np.ndarray, indices: np.ndarray, n_vertices: int) -> np.nda
     bad = sizes < 3
     if len(indices) == 0:
         return bad
-    fid = face_ids(sizes)
+    triangles = bool(len(sizes)) and bool((sizes == 3).all())
     out_of_range = (indices < 0) | (indices >= n_vertices)
     if out_of_range.any():
+        fid = np.arange(len(sizes)).repeat(3) if triangles else face_ids(sizes)
         bad |= np.bincount(fid[out_of_range], minlength=len(sizes)).astype(bool)
-    if len(sizes) and (sizes == 3).all():
+    if triangles:
         t = indices.reshape(-1, 3)
         bad |= (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
     else:
         # A vertex twice in one face: sort corners by (face, vertex) and look at neighbours.
+        fid = face_ids(sizes)
         key = fid * (int(n_vertices) + 1) + np.clip(indices, -1, n_vertices)
         order = np.argsort(key, kind="stable")
         ks = key[order]
