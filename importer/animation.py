@@ -125,12 +125,17 @@ def matrix_to_quat(m: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def make_continuous(q: np.ndarray) -> np.ndarray:
-    """Flip quaternion signs so consecutive keys never take the long way round."""
+def make_continuous(q: np.ndarray, starts: np.ndarray | None = None) -> np.ndarray:
+    """Flip quaternion signs so consecutive keys never take the long way round.
+
+    ``starts`` marks where independent tracks begin in a stacked array (no comparison there).
+    """
     if len(q) < 2:
         return q
-    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
-    flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0, -1.0, 1.0))])
+    step = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0)
+    if starts is not None:
+        step[np.asarray(starts)[np.asarray(starts) > 0] - 1] = 1.0
+    flips = np.concatenate([[1.0], np.cumprod(step)])
     return q * flips[:, None]
 
 
@@ -240,7 +245,7 @@ def sample_local(anim: Animation, rest: np.ndarray | None,
     return times, mats, notes
 
 
-def split_basis(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def split_basis(m: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Blender column-vector matrices (n, 4, 4) = T · R · S as location, quaternion, scale."""
     loc = m[:, :3, 3].copy()
     a = m[:, :3, :3]
@@ -249,7 +254,7 @@ def split_basis(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     neg = det3(a) < 0
     scale[neg] *= -1
     rot = a / scale[:, None, :]
-    return loc, make_continuous(matrix_to_quat(rot)), scale
+    return loc, make_continuous(matrix_to_quat(rot), starts), scale
 
 
 # --- Blender ---------------------------------------------------------------------------------
@@ -345,6 +350,7 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             build.warn(f"AnimationSet '{set_name}': keys only {gaps.min():.3g} frames apart at "
                        f"{_tick_rate(build):g} ticks per second; if its key times are frame numbers, "
                        "import with 'Key Times Are Frames' or set 'Ticks per Second'")
+        pending: list[tuple] = []
         for anim in aset.animations:
             label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
             frame = frames_by_name.get(anim.target) if anim.target is not None else None
@@ -356,11 +362,9 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 build.warn(f"{label}: {note}")
             if len(ticks) == 0:
                 continue
-            mats = cv(local)
             if id(frame) in bones:
                 res, name = bones[id(frame)]
                 left, right = res.basis_factors[id(frame)]
-                basis = left @ mats @ right
                 idb, prefix, group = res.object, f'pose.bones["{bpy.utils.escape_identifier(name)}"].', name
             elif id(frame) in build.frame_objects:
                 idb = build.frame_objects[id(frame)]
@@ -368,22 +372,31 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                     build.warn(f"{label}: the frame holds a skinned mesh, which follows its bones only; "
                                "the frame's own keys are not imported")
                     continue
-                fac = object_factor.get(id(idb))
-                if fac is None:
+                left = object_factor.get(id(idb))
+                if left is None:
                     rest = cv(np.eye(4) if frame.matrix is None else frame.matrix)
-                    fac = np.array(idb.matrix_basis) @ affine_inverse(rest)
-                    object_factor[id(idb)] = fac
-                basis = fac @ mats
+                    left = np.array(idb.matrix_basis) @ affine_inverse(rest)
+                    object_factor[id(idb)] = left
+                right = np.eye(4)
                 idb.rotation_mode = "QUATERNION"
                 prefix, group = "", "Object Transforms"
             else:
                 build.warn(f"{label}: the frame has no object (frames without meshes are not kept); skipped")
                 continue
-            loc, quat, scale = split_basis(basis)
-            bezier = anim.position_quality == 0
-            cyclic = anim.open_closed == 0
             tr = tracks.setdefault(id(idb), _Track(idb))
-            tr.channels.append((prefix, group, ticks * rate, loc, quat, scale, bezier, cyclic))
+            pending.append((tr, prefix, group, ticks, local, left, right, anim))
+        # One batched conversion and split for the whole set: basis = left · cv(Local) · right.
+        if pending:
+            counts = np.array([len(p[3]) for p in pending])
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            lefts = np.repeat(np.array([p[5] for p in pending]), counts, axis=0)
+            rights = np.repeat(np.array([p[6] for p in pending]), counts, axis=0)
+            basis = lefts @ cv(np.concatenate([p[4] for p in pending])) @ rights
+            loc, quat, scale = split_basis(basis, starts)
+            for (tr, prefix, group, ticks, _local, _l, _r, anim), a, n in zip(pending, starts, counts,
+                                                                                strict=True):
+                tr.channels.append((prefix, group, ticks * rate, loc[a:a + n], quat[a:a + n],
+                                    scale[a:a + n], anim.position_quality == 0, anim.open_closed == 0))
         if not tracks:
             build.warn(f"AnimationSet '{set_name}' animates nothing; no action made")
             continue
