@@ -42,9 +42,13 @@ def _is_animated(ob: bpy.types.Object) -> bool:
 
 def animated_keys(tree) -> list:
     """Nodes of the frame tree whose local matrix is animated."""
+    from .scene import is_bone
+
     keys = []
     for key in tree.parent:
-        ob = tree.obs[key[1]] if isinstance(key, tuple) else tree.obs[key]
+        if isinstance(key, tuple) and not is_bone(key):
+            continue  # objects inside collection instances: not animated (not done)
+        ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
         if _is_animated(ob):
             keys.append(key)
     return keys

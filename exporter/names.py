@@ -28,8 +28,10 @@ class NameTable:
         self._used: set[str] = set()
         self._given: dict[object, str] = {}
 
-    def name_for(self, key: object, name: str) -> str:
-        """The identifier for ``key`` (first call decides; later calls return the same)."""
+    def name_for(self, key: object, name: str, quiet: bool = False) -> str:
+        """The identifier for ``key`` (first call decides; later calls return the same).
+
+        ``quiet``: no warning (for frames the user never named, e.g. instanced copies)."""
         if key in self._given:
             return self._given[key]
         base = name if _VALID.match(name) else make_safe(name)
@@ -40,7 +42,7 @@ class NameTable:
             n += 1
         self._used.add(out)
         self._given[key] = out
-        if out != name:
+        if out != name and not quiet:
             why = "is not a valid .x identifier" if base != name else "is already used"
             self.warn(f"{self.kind} name '{name}' {why}; written as '{out}'")
         return out

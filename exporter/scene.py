@@ -150,6 +150,16 @@ def _local_matrix(ob, ob_eval, world: np.ndarray, parent_world: np.ndarray | Non
     return _solve(parent_world, world)
 
 
+def is_bone(key: object) -> bool:
+    """True for a bone node of the frame tree."""
+    return isinstance(key, tuple) and key[0] == "bone"
+
+
+def instance_key(empty: bpy.types.Object, ob: bpy.types.Object) -> tuple[str, int, int]:
+    """The node of ``ob`` shown by the collection instance ``empty``."""
+    return ("inst", empty.as_pointer(), ob.as_pointer())
+
+
 class _Tree:
     """The frame tree to write: nodes are objects (pointer) and bones (``armature.bone_key``)."""
 
@@ -159,6 +169,7 @@ class _Tree:
         self.children: dict[object, list[tuple[str, object]]] = {}
         self.merged: dict[object, bpy.types.Object] = {}  # bone key -> object written in that frame
         self.parent: dict[object, object] = {}  # node -> parent node (None: top level)
+        self.instances: dict[object, tuple] = {}  # instance key -> (instancing empty, object)
         for o in exported:
             bone = self._bone_twin(o)
             if bone is not None:
@@ -174,8 +185,26 @@ class _Tree:
                     self._add(parent, bone.name, armature.bone_key(o, bone.name))
             else:
                 self._add(self.frame_parent(o), o.name, o.as_pointer())
+                if o.type == "EMPTY" and o.instance_type == "COLLECTION" and o.instance_collection:
+                    self._add_instances(o)
         for lst in self.children.values():
             lst.sort(key=lambda item: item[0])
+
+    def _add_instances(self, empty: bpy.types.Object) -> None:
+        """A collection instance: the collection's objects become child frames of the empty.
+
+        Their meshes are the same model Meshes as everywhere else (written once, referenced).
+        Nested instances and armatures inside an instance are written as plain frames.
+        """
+        members = [o for o in empty.instance_collection.all_objects if o.type not in TRANSFORM_TYPES]
+        inside = {o.as_pointer() for o in members}
+        for o in members:
+            key = instance_key(empty, o)
+            self.instances[key] = (empty, o)
+            p = o.parent
+            while p is not None and p.as_pointer() not in inside:
+                p = p.parent
+            self._add(empty.as_pointer() if p is None else instance_key(empty, p), o.name, key)
 
     def _add(self, parent: object, name: str, key: object) -> None:
         self.parent[key] = parent
@@ -241,10 +270,16 @@ class FramePoser:
     def world(self, key) -> np.ndarray:
         """The world matrix written for a node's frame."""
         if key not in self._worlds:
-            if isinstance(key, tuple):
+            if is_bone(key):
                 w = self.pose_world(key)
                 c = self.corrections.get(key)
                 self._worlds[key] = w if c is None else w @ c
+            elif isinstance(key, tuple):  # an object shown by a collection instance
+                empty, ob = self.tree.instances[key]
+                offset = np.eye(4)
+                offset[:3, 3] = -np.array(empty.instance_collection.instance_offset)
+                self._worlds[key] = self.world(empty.as_pointer()) @ offset @ \
+                    _world(ob.evaluated_get(self.dg))
             else:
                 self._worlds[key] = _world(self.tree.obs[key].evaluated_get(self.dg))
         return self._worlds[key]
@@ -254,7 +289,7 @@ class FramePoser:
         parent_key = self.tree.parent[key]
         parent_world = None if parent_key is None else self.world(parent_key)
         world = self.world(key)
-        if isinstance(key, tuple):
+        if isinstance(key, tuple):  # bones and instanced objects
             return world if parent_world is None else _solve(parent_world, world)
         ob = self.tree.obs[key]
         direct = parent_key is not None and not isinstance(parent_key, tuple) and \
@@ -285,10 +320,10 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     def bone_frame_name(arm_ob: bpy.types.Object, name: str) -> str:
         return build.frame_names.name_for(armature.bone_key(arm_ob, name), name)
 
-    def add_mesh(frame: Frame, ob: bpy.types.Object, world: np.ndarray) -> None:
+    def add_mesh(frame: Frame, ob: bpy.types.Object, world: np.ndarray, skinned: bool = True) -> None:
         if ob.type not in GEOMETRY_TYPES:
             return
-        arm_ob = armature.skinning_armature(ob, set(tree.obs)) if tree.skin else None
+        arm_ob = armature.skinning_armature(ob, set(tree.obs)) if tree.skin and skinned else None
         skin = None
         if arm_ob is not None:
             skin = (arm_ob, arm_ob.evaluated_get(dg), world, lambda name, a=arm_ob: bone_frame_name(a, name),
@@ -300,7 +335,12 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     def make(key) -> Frame:
         nonlocal count
         local = poser.local(key)
-        if isinstance(key, tuple):  # a bone
+        if isinstance(key, tuple) and not is_bone(key):  # an object shown by a collection instance
+            _, ob = tree.instances[key]
+            frame = Frame(name=build.frame_names.name_for(key, ob.get("x_name", ob.name), quiet=True),
+                          matrix=build.file_matrix(local))
+            add_mesh(frame, ob, poser.world(key), skinned=False)
+        elif is_bone(key):
             arm_ob = tree.obs[key[1]]
             frame = Frame(name=bone_frame_name(arm_ob, key[2]), matrix=build.file_matrix(local))
             twin = tree.merged.get(key)
