@@ -198,3 +198,12 @@ def test_mirrored_frame_matrices_are_kept(addon, clean_scene, xdir):
     p = [0.5, 1, 0]
     got = world(ob) @ np.append(file_to_blender(p), 1.0)
     np.testing.assert_allclose(got[:3], file_to_blender(file_point_through([mirror], p)), atol=1e-6)
+
+
+def test_the_operator_imports_several_files_at_once(addon, clean_scene, xdir):
+    write_x(xdir, f"Frame First {{ Mesh {{ {TRI} }} }}", name="a.x")
+    write_x(xdir, f"Frame Second {{ FrameTransformMatrix {{ {','.join(map(str, MOVE))};; }} }}", name="b.x")
+    ret = bpy.ops.import_scene.directx_x(directory=str(xdir), files=[{"name": "a.x"}, {"name": "b.x"}])
+    assert ret == {"FINISHED"}
+    assert sorted(ob.name for ob in bpy.data.objects) == ["First", "Second"]
+    np.testing.assert_allclose(world(bpy.data.objects["Second"])[:3, 3], [1, 3, 2], atol=1e-6)
