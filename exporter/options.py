@@ -23,5 +23,9 @@ class ExportOptions:
     copy_images: bool = False
     export_skin: bool = True
     export_animation: bool = True
+    # Objects sharing a mesh: write it once and reference it ({Name}, as the format's docs show),
+    # or write a copy per frame. Assimp (and loaders built like it) cannot read the references
+    # (FORMAT.md §7.6), so pipelines through them want copies.
+    instance_meshes: bool = True
     format: str = "txt"  # "txt", "bin", "tzip" or "bzip"
     float_size: int = 32  # 32 or 64

@@ -16,6 +16,7 @@ rotation part, exactly as the importer applies it.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -63,6 +64,7 @@ class SceneBuild:
     mesh_names: NameTable = field(init=False)
     materials: MaterialTable = field(init=False)
     shared: dict[object, Mesh | None] = field(default_factory=dict)
+    copies: int = 0
     stats: ExportStats = field(default_factory=ExportStats)
 
     def __post_init__(self) -> None:
@@ -396,7 +398,10 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
     else:
         key = ("data", ob.data.as_pointer(), tuple(m.as_pointer() if m else 0 for m in slots))
     if key in build.shared:
-        return build.shared[key]
+        shared = build.shared[key]
+        if shared is None or opts.instance_meshes:
+            return shared
+        return _copy(build, shared, key)
     name_src = ob.data.name if ob.data is not None else ob.name
     if ob.type == "MESH" and not evaluated:
         me = ob.data
@@ -415,6 +420,16 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
             source.to_mesh_clear()
     build.shared[key] = mesh
     return mesh
+
+
+def _copy(build: SceneBuild, mesh: Mesh, key: object) -> Mesh:
+    """Another model Mesh with the same (read-only) arrays: the writer writes it inline again."""
+    build.copies += 1
+    name = build.mesh_names.name_for(("copy", key, build.copies), mesh.name or "Mesh", quiet=True)
+    build.stats.meshes += 1
+    build.stats.vertices += len(mesh.positions)
+    build.stats.faces += len(mesh.faces)
+    return dataclasses.replace(mesh, name=name)
 
 
 def _skin(build: SceneBuild, mesh: Mesh, ob, me, skin: tuple) -> None:

@@ -107,3 +107,24 @@ def test_assimp_reads_a_triangulated_export(addon, clean_scene, xdir):
     info = assimp_info(path)
     assert int(info["Faces"]) == result.faces == 7 * 2 + 2 * 5 + 12
     assert int(info["Vertices"]) == 3 * result.faces
+
+
+def test_assimp_reads_instances_written_as_copies(addon, clean_scene, xdir):
+    # Assimp cannot read {Name} mesh references inside a Frame (FORMAT.md §7.6: it skips the
+    # reference and swallows the next sibling), so Assimp pipelines export with copies.
+    a = cube_object("A", data_name="Shared")
+    for i, x in enumerate((3.0, 6.0)):
+        link(bpy.data.objects.new(f"Copy{i}", a.data)).location = (x, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    path = xdir / "copies.x"
+    result = export(addon, path, format="bin", instance_meshes=False)
+    assert result.meshes == 3 and result.warnings == []
+    model = mod(addon, "xfile_core").read_file(str(path))
+    assert len(model.all_meshes()) == 3  # three inline meshes, no references
+    info = assimp_info(path)
+    assert int(info["Meshes"]) == 3 and int(info["Faces"]) == 18 and int(info["Nodes"]) == 4
+    np.testing.assert_allclose(_point(info["Maximum point"]), [7, 1, 1], atol=1e-5)
+    # with references (the default) the file is one mesh and three frames
+    path2 = xdir / "refs.x"
+    assert export(addon, path2, format="bin").meshes == 1
+    assert len(mod(addon, "xfile_core").read_file(str(path2)).all_meshes()) == 1
