@@ -47,7 +47,8 @@ IMPORT_PANELS = (
 EXPORT_PANELS = (
     ("Include", ("collection", "selection_only", "visible_only")),
     ("Transform", ("global_scale", "axis_forward", "axis_up")),
-    ("Geometry", ("apply_modifiers", "triangulate", "export_normals", "export_uvs", "export_colors")),
+    ("Geometry", ("apply_modifiers", "triangulate", "export_normals", "export_uvs", "export_colors",
+                  "instance_meshes")),
     ("Materials", ("export_materials", "copy_images")),
     ("Armature and Animation", ("export_skin", "export_animation")),
     ("File", ("format", "float_size")),
@@ -202,6 +203,11 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
         name="Skin", description="Write armatures as frames and vertex groups as SkinWeights", default=True)
     export_animation: BoolProperty(
         name="Animation", description="Write actions as AnimationSets", default=True)
+    instance_meshes: BoolProperty(
+        name="Instance Shared Meshes",
+        description="Write a mesh used by several objects once and reference it; off writes a copy per "
+                    "object, which Assimp-based loaders need",
+        default=True)
     format: EnumProperty(
         name="Format", description="File encoding", items=FORMAT_ITEMS, default="txt")
     float_size: EnumProperty(

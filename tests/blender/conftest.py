@@ -8,6 +8,7 @@ extensions repository, whatever the checkout folder is called.
 from __future__ import annotations
 
 import importlib
+import sys
 
 import dev_extension
 
@@ -16,6 +17,11 @@ dev_extension.isolate_user_resources()
 
 import bpy
 import pytest
+
+# pytest imports every conftest.py as the module "conftest", so the next one (tests/core's) drops
+# this one from sys.modules. bpy 4.2 then segfaults at exit, when the orphaned module's globals
+# (bpy among them) are freed after Blender has shut down; keeping it registered avoids that.
+sys.modules["_io_scene_x_blender_conftest"] = sys.modules[__name__]
 
 
 @pytest.fixture(scope="session")
