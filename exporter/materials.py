@@ -108,6 +108,12 @@ class MaterialTable:
             return self._relative(path)
         if self.copy_images:
             name = os.path.basename(path)
+            stem, ext = os.path.splitext(name)
+            n = 1
+            # Two different images with one file name must not land on the same copy.
+            while name in self.copies and self.copies[name].source != path:
+                name = f"{stem}_{n}{ext}"
+                n += 1
             if name not in self.copies:
                 packed = None if exists else bytes(image.packed_file.data)
                 self.copies[name] = ImageCopy(path, os.path.join(self.x_dir, name), packed)

@@ -203,3 +203,22 @@ def test_curve_object_is_exported_as_its_mesh(addon, clean_scene, xdir):
     result = export(addon, path)
     assert result.meshes == 1 and result.faces > 0
     assert len(bpy.data.meshes) == 0  # the temporary mesh is gone
+
+
+def test_copied_images_with_one_name_do_not_collide(addon, clean_scene, xdir):
+    from test_export_roundtrip import make_image
+
+    (xdir / "a").mkdir()
+    (xdir / "b").mkdir()
+    red = make_image(xdir / "a" / "skin.png", (1.0, 0.0, 0.0, 1.0))
+    blue = make_image(xdir / "b" / "skin.png", (0.0, 0.0, 1.0, 1.0))
+    ob = cube_object("Box")
+    ob.data.materials.append(principled("Red", image=red))
+    ob.data.materials.append(principled("Blue", image=blue))
+    out = xdir / "out"
+    out.mkdir()
+    export(addon, out / "two.x", copy_images=True)
+    (m,) = read(addon, out / "two.x").all_meshes()
+    assert [mt.texture_filename for mt in m.material_list.materials] == ["skin.png", "skin_1.png"]
+    assert (out / "skin.png").read_bytes() == (xdir / "a" / "skin.png").read_bytes()
+    assert (out / "skin_1.png").read_bytes() == (xdir / "b" / "skin.png").read_bytes()
