@@ -26,9 +26,8 @@ _FVF_SET_FLOATS = (2, 3, 4, 1)  # the 2 bits at 16 + 2i
 
 
 def _as_words(data: np.ndarray) -> np.ndarray:
-    # The reader may hand over int64 DWORDs: keep the low 32 bits, then reinterpret.
-    return np.asarray(data).astype(np.uint32, copy=False) if np.asarray(data).dtype != np.uint32 \
-        else np.asarray(data)
+    """The DWORDs as uint32 (a reader may hand over int64: keep the low 32 bits)."""
+    return np.asarray(data).astype(np.uint32, copy=False)
 
 
 def _decl_values(words: np.ndarray, dtype: int) -> np.ndarray | None:
@@ -75,12 +74,10 @@ def texcoord_sets(mesh: Mesh, n_vertices: int, label: str,
         offset, floats = fvf_layout(int(fvf.fvf))
         words = _as_words(fvf.data)
         stride = offset + sum(floats)
-        if not floats:
-            pass
-        elif stride * n_vertices != len(words):
+        if floats and stride * n_vertices != len(words):
             warn(f"mesh {label}: FVFData 0x{int(fvf.fvf):X} does not hold {stride} DWORDs for each "
                  f"of its {n_vertices} vertices; ignored")
-        else:
+        elif floats:
             table = np.ascontiguousarray(words.reshape(n_vertices, stride)).view(np.float32)
             col = offset
             for i, k in enumerate(floats):

@@ -379,3 +379,21 @@ Mesh Tip {
     real = slice(3, 6)  # polygon 1
     expected = [file_to_blender(file_n[normal_of_vertex[v]]) for v in cv[real]]
     np.testing.assert_allclose(n[real], expected, atol=NORMAL_TOL)
+
+
+@pytest.mark.parametrize(("child", "warning"), [
+    ("MeshTextureCoords { 2; 0.0;0.0;, 1.0;1.0;; }",
+     "mesh Odd: 2 texture coordinates for 3 vertices; missing ones set to (0, 0)"),
+    ("DeclData { 1; 1;0;5;0;; 4; 0,0,0,0; }",
+     "mesh Odd: DeclData does not hold 2 DWORDs for each of its 3 vertices; ignored"),
+    ("FVFData { 256; 4; 0,0,0,0; }",
+     "mesh Odd: FVFData 0x100 does not hold 2 DWORDs for each of its 3 vertices; ignored"),
+    ("MeshNormals { 1; 0.0;0.0;-1.0;; 1; 4;0,0,0,0;; }",
+     "mesh Odd: its MeshNormals faces do not match its faces; using Blender's normals"),
+])
+def test_data_that_does_not_fit_is_repaired_with_one_warning(addon, clean_scene, xdir, child, warning):
+    body = f"Mesh Odd {{ 3; 0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;; 1; 3;0,1,2;; {child} }}"
+    result = import_text(addon, xdir, body)
+    assert warning in result.warnings
+    me = only_mesh()
+    assert len(me.polygons) == 1  # the geometry itself still comes in
