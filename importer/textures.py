@@ -52,6 +52,12 @@ def _normalize(name: str) -> list[str]:
     return [p for p in name.replace("\\", "/").split("/") if p not in ("", ".")]
 
 
+def _is_absolute(name: str) -> bool:
+    """True for ``/x``, ``\\x`` and Windows drive paths such as ``C:\\art\\x.bmp``."""
+    raw = name.strip().replace("\\", "/")
+    return raw.startswith("/") or (len(raw) >= 2 and raw[1] == ":" and raw[0].isalpha())
+
+
 class TextureFinder:
     """Case-insensitive lookup of texture names around one `.x` file, with a listing cache."""
 
@@ -104,7 +110,7 @@ class TextureFinder:
         raw = name.replace("\\", "/")
         if os.path.isabs(raw) and os.path.isfile(raw):
             return raw
-        if not os.path.isabs(raw) and not (len(parts[0]) == 2 and parts[0][1] == ":"):
+        if not _is_absolute(name):
             hit = self._resolve(self.x_dir, parts)
             if hit:
                 return hit
@@ -139,6 +145,11 @@ def load_image(build: ImportBuild, finder: TextureFinder, cache: dict[str, bpy.t
     if image is None:
         image = build.track(bpy.data.images.new(base, 1, 1))
         image.source = "FILE"
-        image.filepath = path or os.path.join(finder.x_dir, *_normalize(name))
+        # Where the user can put the file: as written below the .x file's folder, or just its
+        # base name there when the file names an absolute (often Windows) path.
+        parts = _normalize(name)
+        if _is_absolute(name):
+            parts = parts[-1:]
+        image.filepath = path or os.path.join(finder.x_dir, *parts)
     cache[key] = image
     return image

@@ -171,3 +171,11 @@ def test_alpha_zero_means_opaque_with_one_warning(addon, clean_scene, xdir):
     assert [w for w in result.warnings if "alpha 0" in w] == [
         "2 materials have faceColor alpha 0, which Direct3D draws opaque unless alpha blending "
         "is on; imported as opaque: Body, Glass"]
+
+
+def test_missing_texture_with_a_windows_path_waits_beside_the_file(addon, clean_scene, xdir):
+    result = import_text(addon, xdir, mesh_with_materials(material("Far", "D:\\\\assets\\\\Far.TGA")))
+    img = principled(bpy.data.materials["Far"]).base_color_texture.image
+    assert img.name == "Far.TGA"
+    assert Path(img.filepath) == xdir / "Far.TGA"
+    assert sum("not found" in w for w in result.warnings) == 1
