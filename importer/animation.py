@@ -148,50 +148,35 @@ def _interval(key_times: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.
     return i, np.clip(f, 0.0, 1.0)
 
 
-def lerp_keys(key_times: np.ndarray, values: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Linear interpolation of vector keys, held constant outside the key range."""
-    i, f = _interval(key_times, times)
-    j = np.minimum(i + 1, len(key_times) - 1)
-    return values[i] * (1 - f)[:, None] + values[j] * f[:, None]
-
-
-def slerp_keys(key_times: np.ndarray, quats: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Spherical interpolation of quaternion keys (shortest arc), constant outside the range."""
-    q = quats / np.linalg.norm(quats, axis=1, keepdims=True)
-    i, f = _interval(key_times, times)
-    j = np.minimum(i + 1, len(key_times) - 1)
-    a, b = q[i], q[j].copy()
-    d = np.einsum("ij,ij->i", a, b)
-    b[d < 0] *= -1
-    d = np.abs(d)
-    theta = np.arccos(np.clip(d, -1, 1))
+def _slerp(a: np.ndarray, b: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Shortest-arc spherical interpolation of unit quaternions (..., 4) by fractions f (...)."""
+    d = np.einsum("...i,...i->...", a, b)
+    b = np.where((d < 0)[..., None], -b, b)
+    theta = np.arccos(np.clip(np.abs(d), -1, 1))
     small = theta < 1e-6
     st = np.where(small, 1.0, np.sin(theta))
     wa = np.where(small, 1 - f, np.sin((1 - f) * theta) / st)
     wb = np.where(small, f, np.sin(f * theta) / st)
-    out = a * wa[:, None] + b * wb[:, None]
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
+    out = a * wa[..., None] + b * wb[..., None]
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
-def decompose_row(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A row-vector 4x4 as scale (3,), quaternion (4,) and translation (3,): M = S · R · T."""
-    a = np.asarray(m, dtype=np.float64)[:3, :3]
-    s = np.linalg.norm(a, axis=1)
+def decompose_rows(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row-vector 4x4s (n, 4, 4) as scales (n, 3), quaternions (n, 4), translations (n, 3): S · R · T."""
+    m = np.asarray(m, dtype=np.float64)
+    a = m[:, :3, :3]
+    s = np.linalg.norm(a, axis=2)
     s = np.where(s > 0, s, 1.0)
-    r = a / s[:, None]
-    if det3(r) < 0:
-        s, r = -s, -r
-    return s, matrix_to_quat(r[None])[0], np.asarray(m, dtype=np.float64)[3, :3].copy()
+    r = a / s[:, :, None]
+    neg = det3(r) < 0
+    s[neg] *= -1
+    r[neg] *= -1
+    return s, matrix_to_quat(r), m[:, 3, :3].copy()
 
 
-def sample_local(anim: Animation, rest: np.ndarray | None,
-                 extra_times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Key times (ticks) and local row-vector matrices (n, 4, 4) of one Animation, plus notes.
-
-    ``extra_times`` (the key times of the whole set) are added inside the animation's own range.
-    """
+def _key_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], list[str]]:
+    """The Animation's keys by type (scale, rotation, position), sorted by time, plus notes."""
     notes: list[str] = []
-    rest = np.eye(4) if rest is None else np.asarray(rest, dtype=np.float64)
     by_type: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for key in anim.keys:
         kt = 4 if key.key_type == KEY_MATRIX_DOC else key.key_type
@@ -207,42 +192,88 @@ def sample_local(anim: Animation, rest: np.ndarray | None,
             notes.append(f"AnimationKey type {key.key_type} has {values.shape[1]} values per key, "
                          f"needs {width}; skipped")
             continue
-        order = np.argsort(times, kind="stable")
-        times, values = times[order], values[order, :width]
+        values = values[:, :width]
         if kt in by_type:  # several keys of one type: merge them
             t0, v0 = by_type[kt]
             times, values = np.concatenate([t0, times]), np.concatenate([v0, values])
+        if len(times) > 1 and (np.diff(times) < 0).any():
             order = np.argsort(times, kind="stable")
             times, values = times[order], values[order]
         by_type[kt] = (times, values)
-    if not by_type:
-        return np.zeros(0), np.zeros((0, 4, 4)), notes
     if KEY_MATRIX in by_type:
         if len(by_type) > 1:
             notes.append("an Animation mixes matrix keys with other keys; the matrix keys win")
         # D3DX turns matrix keys into scale/rotation/position keys too; so do we.
         mtimes, mvalues = by_type[KEY_MATRIX]
-        parts = [decompose_row(m) for m in mvalues.reshape(-1, 4, 4)]
-        by_type = {KEY_SCALE: (mtimes, np.array([p[0] for p in parts])),
-                   KEY_ROTATION: (mtimes, np.array([p[1] for p in parts])),
-                   KEY_POSITION: (mtimes, np.array([p[2] for p in parts]))}
+        s, q, t = decompose_rows(mvalues.reshape(-1, 4, 4))
+        by_type = {KEY_SCALE: (mtimes, s), KEY_ROTATION: (mtimes, q), KEY_POSITION: (mtimes, t)}
+    if KEY_ROTATION in by_type:
+        t, q = by_type[KEY_ROTATION]
+        by_type[KEY_ROTATION] = (t, q / np.linalg.norm(q, axis=1, keepdims=True))
+    return by_type, notes
 
-    times = np.unique(np.concatenate([t for t, _ in by_type.values()]))
-    if extra_times is not None and len(times) > 1:
-        # Blender interpolates each channel on its own (and quaternions linearly), so keys at
-        # every key time of the set keep all channels exact wherever any channel has a key.
-        inside = extra_times[(extra_times >= times[0]) & (extra_times <= times[-1])]
-        times = np.unique(np.concatenate([times, inside]))
-    rs, rq, rt = decompose_row(rest)
-    n = len(times)
-    scale = lerp_keys(*by_type[KEY_SCALE], times) if KEY_SCALE in by_type else np.tile(rs, (n, 1))
-    quat = slerp_keys(*by_type[KEY_ROTATION], times) if KEY_ROTATION in by_type else np.tile(rq, (n, 1))
-    pos = lerp_keys(*by_type[KEY_POSITION], times) if KEY_POSITION in by_type else np.tile(rt, (n, 1))
-    mats = np.zeros((n, 4, 4))
-    mats[:, :3, :3] = scale[:, :, None] * quat_to_matrix(quat)
-    mats[:, 3, :3] = pos
-    mats[:, 3, 3] = 1.0
-    return times, mats, notes
+
+def _interp(key_times: np.ndarray, values: np.ndarray, times: np.ndarray, rotation: bool) -> np.ndarray:
+    """Keys (m, k, w) of m animations sharing ``key_times``, sampled at ``times``: (m, n, w)."""
+    i, f = _interval(key_times, times)
+    j = np.minimum(i + 1, len(key_times) - 1)
+    a, b = values[:, i], values[:, j]
+    if rotation:
+        return _slerp(a, b, np.broadcast_to(f, a.shape[:-1]))
+    return a * (1 - f)[None, :, None] + b * f[None, :, None]
+
+
+def sample_many(items: list[tuple[Animation, np.ndarray | None]],
+                extra_times: np.ndarray | None = None) -> list[tuple[np.ndarray, np.ndarray, list[str]]]:
+    """Key times (ticks) and local row-vector matrices (n, 4, 4) of each (Animation, rest matrix).
+
+    ``extra_times`` (the key times of the whole set) are added inside each animation's own range.
+    Animations whose keys share the same times (most exporters key every bone alike) are
+    sampled together in one batch.
+    """
+    tracks = [_key_tracks(anim) for anim, _ in items]
+    out: list = [None] * len(items)
+    groups: dict[tuple, list[int]] = {}
+    for idx, (by_type, notes) in enumerate(tracks):
+        if not by_type:
+            out[idx] = (np.zeros(0), np.zeros((0, 4, 4)), notes)
+            continue
+        sig = tuple((kt, t.tobytes()) for kt, (t, _) in sorted(by_type.items()))
+        groups.setdefault(sig, []).append(idx)
+    for members in groups.values():
+        rep = tracks[members[0]][0]
+        times = np.unique(np.concatenate([t for t, _ in rep.values()]))
+        if extra_times is not None and len(times) > 1:
+            # Blender interpolates each channel on its own (and quaternions linearly), so keys at
+            # every key time of the set keep all channels exact wherever any channel has a key.
+            inside = extra_times[(extra_times >= times[0]) & (extra_times <= times[-1])]
+            times = np.unique(np.concatenate([times, inside]))
+        m, n = len(members), len(times)
+        rests = np.array([np.eye(4) if items[k][1] is None else items[k][1] for k in members],
+                         dtype=np.float64)
+        rs, rq, rt = decompose_rows(rests)
+        parts = {}
+        for kt, rest_part, rot in ((KEY_SCALE, rs, False), (KEY_ROTATION, rq, True),
+                                   (KEY_POSITION, rt, False)):
+            if kt in rep:
+                values = np.stack([tracks[k][0][kt][1] for k in members])
+                parts[kt] = _interp(rep[kt][0], values, times, rot)
+            else:
+                parts[kt] = np.broadcast_to(rest_part[:, None, :], (m, n, rest_part.shape[1]))
+        mats = np.zeros((m, n, 4, 4))
+        rot = quat_to_matrix(parts[KEY_ROTATION].reshape(-1, 4)).reshape(m, n, 3, 3)
+        mats[:, :, :3, :3] = parts[KEY_SCALE][..., :, None] * rot
+        mats[:, :, 3, :3] = parts[KEY_POSITION]
+        mats[:, :, 3, 3] = 1.0
+        for row, k in enumerate(members):
+            out[k] = (times, mats[row], tracks[k][1])
+    return out
+
+
+def sample_local(anim: Animation, rest: np.ndarray | None,
+                 extra_times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Key times (ticks) and local row-vector matrices (n, 4, 4) of one Animation, plus notes."""
+    return sample_many([(anim, rest)], extra_times)[0]
 
 
 def split_basis(m: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -351,13 +382,17 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                        f"{_tick_rate(build):g} ticks per second; if its key times are frame numbers, "
                        "import with 'Key Times Are Frames' or set 'Ticks per Second'")
         pending: list[tuple] = []
+        targets = []
         for anim in aset.animations:
-            label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
             frame = frames_by_name.get(anim.target) if anim.target is not None else None
             if frame is None:
-                build.warn(f"{label}: no frame has that name; skipped")
+                build.warn(f"AnimationSet '{set_name}', animation of '{anim.target}': no frame has that "
+                           "name; skipped")
                 continue
-            ticks, local, notes = sample_local(anim, frame.matrix, set_times)
+            targets.append((anim, frame))
+        samples = sample_many([(anim, frame.matrix) for anim, frame in targets], set_times)
+        for (anim, frame), (ticks, local, notes) in zip(targets, samples, strict=True):
+            label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
             for note in notes:
                 build.warn(f"{label}: {note}")
             if len(ticks) == 0:
