@@ -39,11 +39,17 @@ def _empty() -> None:
     bpy.ops.wm.read_homefile(use_empty=True)
 
 
+REPEAT = 1  # --repeat: best of N runs, against a busy machine's noise
+
+
 def _timed(fn) -> float:
-    _empty()
-    t = time.perf_counter()
-    fn()
-    return time.perf_counter() - t
+    best = float("inf")
+    for _ in range(REPEAT):
+        _empty()
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
 
 
 def _has_cpp_fbx() -> bool:
@@ -156,7 +162,10 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--out", type=Path, default=None, help="folder for the files (default: a temp dir)")
     ap.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
     ap.add_argument("--skip", default="", help="comma-separated: fbx, fbxcpp, gltf")
+    ap.add_argument("--repeat", type=int, default=1, help="time each importer N times, keep the best")
     args = ap.parse_args(argv)
+    global REPEAT
+    REPEAT = max(1, args.repeat)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
     out = args.out or Path(tempfile.mkdtemp(prefix="bench-skinned-"))
     out.mkdir(parents=True, exist_ok=True)
