@@ -1,19 +1,22 @@
 """AnimationSets as Blender actions (issue 4).
 
-- Each Animation is sampled into local frame matrices (row-vector, file space) at the union
-  of its key times: scale and position linearly, rotation by slerp, components without
-  keys taken from the frame's FrameTransformMatrix; matrix keys (types 3 and 4) are used
-  as they are. Local = S · R · T with R the Hamilton matrix of the stored (w, x, y, z)
-  (FORMAT.md §6: that is the file's row-vector matrix as written).
+- Each Animation is sampled into local frame matrices (row-vector, file space) at its key
+  times plus the set's other key times inside its range: scale and position linearly,
+  rotation by slerp, components without keys taken from the frame's FrameTransformMatrix.
+  Matrix keys (types 3 and 4) become scale/rotation/position keys first, as in D3DX.
+  Local = S · R · T with R the Hamilton matrix of the stored (w, x, y, z) (FORMAT.md §6:
+  that is the file's row-vector matrix as written).
 - A bone's basis is ``left · cv(Local) · right`` (factors from the armature pass); an
   object's is ``X · cv(Local)`` with ``X`` its import basis times ``cv(Local_rest)⁻¹``,
   whatever parenting the hierarchy pass chose. Bases are split into location, quaternion
-  (sign-continuous) and scale F-curves, filled in bulk.
-- Time: ticks / ticks-per-second · scene fps; tick 0 is frame 0.
+  (sign-continuous) and scale F-curves, filled in bulk; a constant channel gets one key.
+  A skinned mesh's own frame is not animated: its skin follows the bones only (D3DX).
+- Time: ticks / ticks-per-second · scene fps; tick 0 is frame 0. Keys closer than 0.1
+  frame are warned about (Blender merges keys closer than 0.01 frame).
 - One Action per AnimationSet, named after it. The first is assigned, the others are
   stashed in muted NLA tracks; all get a fake user. With slotted actions (4.4+) one Action
   holds a slot per animated ID; in 4.2 an action animates one ID, so each further ID gets
-  its own action named "<set>|<object>".
+  its own action named "<set>|<object>". The scene's frame range becomes the first's.
 """
 
 from __future__ import annotations
