@@ -9,8 +9,10 @@ Order of the steps, and why:
 3. Per-corner file data (normals through their own face lists, UVs and extra UV sets
    through the file's vertex index) is gathered through those reversed index arrays,
    never through merged vertices, so welding vertices never loses a seam.
-4. ``merge_duplicates`` welds vertices whose VertexDuplicationIndices agree; the first
-   vertex of each group gives the position and the per-vertex colour.
+4. ``merge_duplicates`` welds vertices whose VertexDuplicationIndices agree, or, in a mesh
+   without them, vertices at exactly the same position; the first vertex of each group
+   gives the position and the per-vertex colour. Faces that welding collapses (a vertex
+   twice) are dropped by step 1 with its warning.
 """
 
 from __future__ import annotations
@@ -170,11 +172,16 @@ def _material_indices(mesh: Mesh, keep_faces: np.ndarray, label: str,
     return per_face[keep_faces].astype(np.int32)
 
 
-def _merge_map(mesh: Mesh, n_vertices: int, label: str,
+def _merge_map(mesh: Mesh, positions: np.ndarray, label: str,
                warn: Callable[[str], None]) -> np.ndarray | None:
+    """A group id per vertex for welding: VertexDuplicationIndices, else equal positions."""
+    n_vertices = len(positions)
     dup = mesh.duplication_indices
     if dup is None:
-        return None
+        # Split-vertex exporters copy positions exactly, so equal positions mean one vertex.
+        if not n_vertices:
+            return None
+        return np.unique(positions, axis=0, return_inverse=True)[1].reshape(-1)
     idx = np.asarray(dup.indices, dtype=np.int64)
     if len(idx) != n_vertices or (len(idx) and (idx.min() < 0 or idx.max() >= n_vertices)):
         warn(f"mesh {label}: VertexDuplicationIndices do not fit its {n_vertices} vertices; not merged")
@@ -194,7 +201,7 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
         sizes, indices = np.zeros(0, np.int64), np.zeros(0, np.int64)
 
     # 4. merge map first, so that the face check sees welded vertices.
-    merge_src = _merge_map(mesh, n_vertices, label, warn) if merge else None
+    merge_src = _merge_map(mesh, positions, label, warn) if merge else None
     vertex_map = None
     first = None
     if merge_src is not None:

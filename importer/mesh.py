@@ -4,8 +4,11 @@ Bulk data goes straight into attribute arrays (blender-notes §4): ``position`` 
 ``.corner_vert`` instead of ``vertices.co``/``loops.vertex_index``, the ``material_index``
 attribute instead of ``polygons.material_index``, UV maps as FLOAT2 corner attributes,
 custom normals through ``compat``.
-``validate()`` is not called: :func:`geometry.prepare` has already removed everything it
-would fix, and it costs as much as building the mesh.
+``validate()`` is not called: :func:`geometry.prepare` has already removed what would
+break Blender, and it costs as much as building the mesh. On the corpus the only thing it
+would still change is faces that reuse another face's vertices, mostly double-sided sheets
+(the same corners in reverse order, since Direct3D culls back faces); validate() would
+delete one side, so they are kept.
 
 Vertex colours are stored as they are written (a FLOAT_COLOR point attribute filled
 through ``color``), so that an export writes back the same numbers.

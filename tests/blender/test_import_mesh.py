@@ -262,6 +262,17 @@ def test_merge_duplicates_welds_through_vertex_duplication_indices(addon, clean_
     assert len(me.edges) == 5  # the two triangles now share an edge
 
 
+def test_merge_duplicates_without_duplication_indices_welds_equal_positions(addon, clean_scene, xdir):
+    body = MERGE.replace("VertexDuplicationIndices { 5; 4; 0,1,2,3,1;; }", "")
+    import_text(addon, xdir, body, merge_duplicates=True)
+    me = only_mesh()
+    assert len(me.vertices) == 4
+    cv, uv = corner_verts(me), uvs(me)
+    welded = cv[np.all(np.isclose(positions(me)[cv], [1, 0, 0]), axis=1)]
+    assert len(set(welded.tolist())) == 1
+    assert sorted(map(tuple, uv[cv == welded[0]].round(6).tolist())) == [(0.5, 0.5), (1.0, 1.0)]
+
+
 def test_without_merge_the_file_vertices_stay(addon, clean_scene, xdir):
     import_text(addon, xdir, MERGE)
     assert len(only_mesh().vertices) == 5
