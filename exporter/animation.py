@@ -10,16 +10,21 @@ is the normalized block as written (FORMAT.md §6), T from row 3.
 Animated frames: objects with animation data (an action or NLA tracks), and every bone
 of an armature that has them. Time: AnimTicksPerSecond is the scene's frame rate when it
 is a whole number, so a key's tick is its frame; otherwise 4800 ticks per second.
-Not done: one AnimationSet per action or NLA track (only what plays now is written).
+Sets: the first is what plays now (named after the first active action by object name);
+then one per action stashed in an NLA track (the importer stashes every further set
+there), sampled by making it the only thing playing on its objects for the moment
+(action and slot assigned, NLA off) and putting the user's assignment back afterwards.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
+from .. import compat
 from ..xfile_core.model import (
     KEY_POSITION,
     KEY_ROTATION,
@@ -117,44 +122,110 @@ def rotation_to_quaternion(r: np.ndarray) -> np.ndarray:
     return q
 
 
+@dataclass
+class SetPlan:
+    """One AnimationSet to sample: ``entries`` maps an object to the (action, slot) it plays;
+    ``None`` means what plays now, untouched."""
+
+    name: str
+    entries: dict[int, tuple] | None = None
+
+
+def plan_sets(obs: list[bpy.types.Object]) -> list[SetPlan]:
+    """What plays now, then every action stashed in an NLA track (one set per action; in 4.2,
+    where an action animates one ID, actions named ``<set>|<object>`` join set ``<set>``)."""
+    ordered = sorted(obs, key=lambda o: o.name)
+    active = next((o.animation_data.action for o in ordered if o.animation_data.action is not None), None)
+    plans = [SetPlan(active.name if active else "Animation")]
+    stashed: dict[str, SetPlan] = {}
+    for ob in ordered:
+        ad = ob.animation_data
+        for track in ad.nla_tracks:
+            for strip in track.strips:
+                act = strip.action
+                if act is None or act == ad.action:
+                    continue
+                name = act.name if compat.HAS_SLOTTED_ACTIONS else act.name.split("|")[0]
+                if name == plans[0].name:
+                    continue
+                plan = stashed.setdefault(name, SetPlan(name, {}))
+                plan.entries.setdefault(ob.as_pointer(), (act, getattr(strip, "action_slot", None)))
+    return plans + list(stashed.values())
+
+
+class _Playing:
+    """Make ``entries`` the only thing playing on their objects, and put everything back after."""
+
+    def __init__(self, obs: dict[int, bpy.types.Object], entries: dict[int, tuple] | None) -> None:
+        self.obs = obs
+        self.entries = entries or {}
+        self.saved: list[tuple] = []
+
+    def __enter__(self):
+        for ptr, (act, slot) in self.entries.items():
+            ad = self.obs[ptr].animation_data
+            self.saved.append((self.obs[ptr], ad.action, getattr(ad, "action_slot", None), ad.use_nla))
+            ad.use_nla = False
+            compat.assign_action(self.obs[ptr], act, slot)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for ob, act, slot, use_nla in reversed(self.saved):
+            compat.assign_action(ob, act, slot)
+            ob.animation_data.use_nla = use_nla
+
+
+def _set_range(plan: SetPlan, obs: list[bpy.types.Object], scene) -> tuple[int, int]:
+    if plan.entries is None:
+        return frame_range(obs, scene)
+    lo = min(act.frame_range[0] for act, _ in plan.entries.values())
+    hi = max(act.frame_range[1] for act, _ in plan.entries.values())
+    return math.floor(lo), math.ceil(hi)
+
+
 def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
                   corrections: dict[object, np.ndarray]) -> None:
-    """Sample what plays into ``model.animation_sets`` (see the module docstring)."""
-    from .scene import FramePoser
+    """Sample what plays, and every stashed action, into ``model.animation_sets``."""
+    from .scene import FramePoser, is_bone
 
     keys = animated_keys(tree)
     if not keys:
         return
     context = build.context
     scene = context.scene
-    obs = list({id(o): o for o in (tree.obs[k[1]] if isinstance(k, tuple) else tree.obs[k]
-                                   for k in keys)}.values())
-    first, last = frame_range(obs, scene)
+
+    def owner(k) -> bpy.types.Object:
+        return tree.obs[k[1]] if is_bone(k) else tree.obs[k]
+
+    obs = list({o.as_pointer(): o for o in map(owner, keys)}.values())
+    by_ptr = {o.as_pointer(): o for o in obs}
     fps = scene.render.fps / scene.render.fps_base
     tps = round(fps) if abs(fps - round(fps)) < 1e-9 else FALLBACK_TICKS_PER_SECOND
-    sampled = np.arange(first, last + 1)
-    mats = {k: np.empty((len(sampled), 4, 4)) for k in keys}
+    names = NameTable("animation", build.warn)
     before, sub = scene.frame_current, scene.frame_subframe
     try:
-        for i, f in enumerate(sampled):
-            scene.frame_set(int(f))
-            poser = FramePoser(tree, context.evaluated_depsgraph_get(), corrections)
-            for k in keys:
-                mats[k][i] = build.file_matrix(poser.local(k))
+        for plan in plan_sets(obs):
+            set_keys = keys if plan.entries is None else [k for k in keys
+                                                          if owner(k).as_pointer() in plan.entries]
+            first, last = _set_range(plan, obs, scene)
+            sampled = np.arange(first, last + 1)
+            mats = {k: np.empty((len(sampled), 4, 4)) for k in set_keys}
+            with _Playing(by_ptr, plan.entries):
+                for i, f in enumerate(sampled):
+                    scene.frame_set(int(f))
+                    poser = FramePoser(tree, context.evaluated_depsgraph_get(), corrections)
+                    for k in set_keys:
+                        mats[k][i] = build.file_matrix(poser.local(k))
+            ticks = np.round(sampled * (tps / fps)).astype(np.int64)
+            aset = AnimationSet(name=names.name_for(plan.name, plan.name))
+            for k in set_keys:
+                q, s, t = matrices_to_srt(mats[k])
+                aset.animations.append(Animation(
+                    target=frames[k].name,
+                    keys=[AnimationKey(KEY_ROTATION, ticks.copy(), q),
+                          AnimationKey(KEY_SCALE, ticks.copy(), s),
+                          AnimationKey(KEY_POSITION, ticks.copy(), t)]))
+            model.animation_sets.append(aset)
     finally:
         scene.frame_set(before, subframe=sub)  # the user's frame, as it was
-
-    ticks = np.round(sampled * (tps / fps)).astype(np.int64)
-    names = NameTable("animation", build.warn)
-    # The set is named after the first action by object name (deterministic, not view-layer order).
-    active = next((o.animation_data.action for o in sorted(obs, key=lambda o: o.name)
-                   if o.animation_data.action is not None), None)
-    aset = AnimationSet(name=names.name_for("set", active.name if active else "Animation"))
-    for k in keys:
-        q, s, t = matrices_to_srt(mats[k])
-        aset.animations.append(Animation(
-            target=frames[k].name,
-            keys=[AnimationKey(KEY_ROTATION, ticks.copy(), q), AnimationKey(KEY_SCALE, ticks.copy(), s),
-                  AnimationKey(KEY_POSITION, ticks.copy(), t)]))
-    model.animation_sets.append(aset)
     model.ticks_per_second = tps

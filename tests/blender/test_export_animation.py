@@ -111,3 +111,53 @@ def test_no_animation_option_and_static_scene(addon, clean_scene, xdir):
     export(addon, path)
     model = mod(addon, "xfile_core").read_file(str(path))
     assert model.animation_sets == [] and model.ticks_per_second is None
+
+
+def _play(addon, ob, action):
+    """Make ``action`` play on ``ob`` alone (test helper, as a user would)."""
+    compat = mod(addon, "compat")
+    slot = None
+    if compat.HAS_SLOTTED_ACTIONS and len(action.slots):
+        slot = action.slots[0]
+    ob.animation_data.use_nla = False
+    compat.assign_action(ob, action, slot)
+
+
+def test_stashed_actions_become_more_animation_sets(addon, clean_scene, xdir):
+    compat = mod(addon, "compat")
+    ob = cube_object("Walker")
+    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
+    key_object(ob, 10, (4, 0, 0), (0, 0, 0))
+    walk = ob.animation_data.action
+    walk.name = "Walk"
+    ob.animation_data.action = None
+    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
+    key_object(ob, 20, (0, 0, 2), (0, 0, 180))
+    jump = ob.animation_data.action
+    jump.name = "Jump"
+    # Jump plays; Walk waits in a muted NLA track, as the importer leaves a second set
+    compat.stash_in_nla(ob, walk, walk.slots[0] if compat.HAS_SLOTTED_ACTIONS else None, mute=True)
+    compat.assign_action(ob, jump, jump.slots[0] if compat.HAS_SLOTTED_ACTIONS else None)
+    want_jump = worlds_at([1, 7, 20], ["Walker"])
+    bpy.context.scene.frame_set(3)
+    path = xdir / "sets.x"
+    export(addon, path, format="bin", float_size=64)
+    # the user's assignment is back
+    assert ob.animation_data.action == jump and ob.animation_data.use_nla
+    assert bpy.context.scene.frame_current == 3
+    model = mod(addon, "xfile_core").read_file(str(path))
+    assert [a.name for a in model.animation_sets] == ["Jump", "Walk"]
+    assert model.animation_sets[1].animations[0].keys[0].times.tolist() == list(range(1, 11))
+    _play(addon, ob, walk)
+    want_walk = worlds_at([1, 5, 10], ["Walker"])
+
+    reimport(addon, path)
+    ob2 = bpy.data.objects["Walker"]
+    assert ob2.animation_data.action.name == "Jump"
+    got = worlds_at([1, 7, 20], ["Walker"])
+    for f in (1, 7, 20):
+        np.testing.assert_allclose(got[f]["Walker"], want_jump[f]["Walker"], atol=1e-5)
+    _play(addon, ob2, bpy.data.actions["Walk"])
+    got = worlds_at([1, 5, 10], ["Walker"])
+    for f in (1, 5, 10):
+        np.testing.assert_allclose(got[f]["Walker"], want_walk[f]["Walker"], atol=1e-5)
