@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+
 import bpy
 import numpy as np
+import pytest
 from test_export_common import cube_object, export, link, mod, rot
 from test_export_skin import deformed_world, rig
 
@@ -161,3 +165,19 @@ def test_stashed_actions_become_more_animation_sets(addon, clean_scene, xdir):
     got = worlds_at([1, 5, 10], ["Walker"])
     for f in (1, 5, 10):
         np.testing.assert_allclose(got[f]["Walker"], want_walk[f]["Walker"], atol=1e-5)
+
+
+@pytest.mark.skipif(shutil.which("assimp") is None, reason="assimp CLI not installed")
+def test_assimp_reads_the_animation(addon, clean_scene, xdir):
+    arm_ob, _ = rig(pose=False)
+    fore = arm_ob.pose.bones["Fore"]
+    for f, angle in ((1, 0), (10, 90)):
+        fore.rotation_euler = rot(angle, 0, 0)
+        fore.keyframe_insert("rotation_euler", frame=f)
+    path = xdir / "anim.x"
+    export(addon, path, format="txt")
+    out = subprocess.run(["assimp", "info", str(path), "-r"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0
+    counts = dict(line.split(":", 1) for line in out.stdout.splitlines()
+                  if line.startswith(("Animations:", "Animation Channels:", "Bones:")))
+    assert {k: int(v) for k, v in counts.items()} == {"Animations": 1, "Animation Channels": 2, "Bones": 2}
