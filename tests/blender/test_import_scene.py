@@ -207,3 +207,37 @@ def test_the_operator_imports_several_files_at_once(addon, clean_scene, xdir):
     assert ret == {"FINISHED"}
     assert sorted(ob.name for ob in bpy.data.objects) == ["First", "Second"]
     np.testing.assert_allclose(world(bpy.data.objects["Second"])[:3, 3], [1, 3, 2], atol=1e-6)
+
+
+SKINNED = f"""
+Frame Root {{
+  Frame Hip {{
+    FrameTransformMatrix {{ {",".join(map(str, MOVE))};; }}
+    Frame Knee {{ }}
+  }}
+  Frame Body {{
+    Mesh Skin {{
+      {TRI}
+      XSkinMeshHeader {{ 1; 1; 2; }}
+      SkinWeights {{ "Hip"; 1; 0; 1.0; 1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1;; }}
+      SkinWeights {{ "Knee"; 2; 1,2; 1.0,1.0; 1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1;; }}
+    }}
+  }}
+}}
+"""
+
+
+def test_bone_frames_get_no_object_of_their_own(addon, clean_scene, xdir):
+    result = import_text(addon, xdir, SKINNED)
+    plain = {ob.name for ob in result.objects if ob.type != "ARMATURE"}
+    assert plain == {"Root", "Body"}  # Hip and Knee are bones now, not objects
+    bones = {b.name for a in bpy.data.armatures for b in a.bones}
+    assert {"Hip", "Knee"} <= bones
+    assert bpy.data.objects["Body"].data.name == "Skin"
+
+
+def test_without_skin_bone_frames_stay_objects(addon, clean_scene, xdir):
+    result = import_text(addon, xdir, SKINNED, import_skin=False)
+    assert sorted(ob.name for ob in result.objects) == ["Body", "Hip", "Knee", "Root"]
+    assert not bpy.data.armatures
+    assert bpy.data.objects["Knee"].parent == bpy.data.objects["Hip"]
