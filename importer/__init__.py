@@ -73,15 +73,15 @@ def import_scene(context, scene: Scene, options: ImportOptions | None = None,
             from . import animation
 
             animation.build_actions(build)
+        _select(context, build.objects)
+        view_layer = getattr(context, "view_layer", None)
+        if view_layer is not None:
+            view_layer.update()  # world matrices are valid when the caller gets the result
     except BaseException:
         _remove_new(build, before)
         raise
     finally:
         _progress(wm, "end")
-    _select(context, build.objects)
-    view_layer = getattr(context, "view_layer", None)
-    if view_layer is not None:
-        view_layer.update()  # world matrices are valid when the caller gets the result
     return ImportResult(objects=list(build.objects), warnings=list(build.warnings))
 
 
