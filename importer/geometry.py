@@ -65,7 +65,7 @@ def bad_faces(sizes: np.ndarray, indices: np.ndarray, n_vertices: int) -> np.nda
     else:
         # A vertex twice in one face: sort corners by (face, vertex) and look at neighbours.
         fid = face_ids(sizes)
-        key = fid * (int(n_vertices) + 1) + np.clip(indices, -1, n_vertices)
+        key = fid * (int(n_vertices) + 2) + (np.clip(indices, -1, n_vertices) + 1)
         order = np.argsort(key, kind="stable")
         ks = key[order]
         dup = ks[1:] == ks[:-1]
