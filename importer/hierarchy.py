@@ -59,6 +59,9 @@ def build_hierarchy(build: ImportBuild, bone_ids: set[int]) -> None:
     for mesh in build.scene.meshes:
         ob = _mesh_object(build, mesh, mesh.name or "Mesh")
         build.mesh_objects.append((mesh, ob, None))
+    patches = len(build.scene.patch_meshes) + sum(len(f.patch_meshes) for f, _ in build.scene.all_frames())
+    if patches:
+        build.warn(f"{patches} PatchMesh objects are not imported (Blender has no such surfaces)")
 
 
 def _mesh_object(build: ImportBuild, mesh: Mesh, name: str) -> bpy.types.Object:

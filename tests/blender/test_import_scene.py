@@ -241,3 +241,14 @@ def test_without_skin_bone_frames_stay_objects(addon, clean_scene, xdir):
     assert sorted(ob.name for ob in result.objects) == ["Body", "Hip", "Knee", "Root"]
     assert not bpy.data.armatures
     assert bpy.data.objects["Knee"].parent == bpy.data.objects["Hip"]
+
+
+def test_patch_meshes_are_reported_not_imported(addon, clean_scene):
+    imp = importer(addon)
+    model = __import__(addon.__name__ + ".xfile_core.model", fromlist=["Mesh"])
+    patch = model.PatchMesh(name="P", vertices=np.zeros((4, 3)),
+                            patches=model.FaceList(np.array([4]), np.arange(4)))
+    scene = model.Scene(frames=[model.Frame("F", patch_meshes=[patch])], patch_meshes=[patch])
+    result = imp.import_scene(bpy.context, scene, imp.ImportOptions())
+    assert [ob.name for ob in result.objects] == ["F"]
+    assert result.warnings == ["2 PatchMesh objects are not imported (Blender has no such surfaces)"]
