@@ -197,6 +197,11 @@ def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
     return raws
 
 
+def _warn_missing(build: ImportBuild, name: str) -> None:
+    build.warn(f"SkinWeights refer to bone '{name}', but no frame has that name; its weights are kept "
+               "in a vertex group that deforms nothing")
+
+
 def _unique_names(plan: SkeletonPlan) -> list[str]:
     return [(f.name or "Bone")[:63] for f in plan.bones]
 
@@ -312,9 +317,8 @@ def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
         arm_ob.pose.bones[actual_names[i]].matrix_basis = Matrix(bases[i].tolist())
 
     # Meshes: parent to the armature (K keeps them in place), vertex groups, modifier.
-    for plan_missing in plan.missing:
-        build.warn(f"SkinWeights name bone '{plan_missing}', but no frame has that name; its weights are "
-                   "kept in a vertex group that deforms nothing")
+    for name in plan.missing:
+        _warn_missing(build, name)
     seen: set[int] = set()
     for mesh, ob, _frame in entries:
         label = f"mesh '{mesh.name or ob.name}'"
@@ -373,8 +377,7 @@ def build_armatures(build: ImportBuild, plans: list[SkeletonPlan]) -> list[Armat
     for plan in plans:
         if not plan.bones:
             for name in plan.missing:
-                build.warn(f"SkinWeights name bone '{name}', but no frame has that name; its weights are "
-                           "kept in a vertex group that deforms nothing")
+                _warn_missing(build, name)
             for mesh, ob, _frame in _mesh_frames(build, plan):
                 _add_vertex_groups(build, ob, mesh, {}, f"mesh '{mesh.name or ob.name}'")
             continue

@@ -344,3 +344,13 @@ def test_two_meshes_sharing_bones_deform_as_the_file_says(importer, clean_scene)
         got = evaluated_world(bpy.data.objects[name])
         np.testing.assert_allclose(got, expected_skin(scene, m), atol=1e-5)
     assert len([o for o in bpy.data.objects if o.type == "ARMATURE"]) == 1
+
+
+def test_anim_test_keeps_the_weights_of_its_two_missing_bones(importer, clean_scene, corpus_dir):
+    result = importer.import_file(bpy.context, str(corpus_dir / "assimp/test/models/X/anim_test.x"))
+    arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    assert sorted(b.name for b in arm.data.bones) == ["joint1", "joint2"]
+    skin = next(o for o in bpy.data.objects if o.type == "MESH")
+    assert sorted(g.name for g in skin.vertex_groups) == ["joint1", "joint2", "joint3", "joint4"]
+    for name in ("joint3", "joint4"):
+        assert any(f"bone '{name}', but no frame has that name" in w for w in result.warnings)
