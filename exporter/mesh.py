@@ -52,6 +52,7 @@ class CornerArrays:
     colors: np.ndarray | None = None  # (V or C, 4) float32 linear
     colors_per_corner: bool = False
     material_index: np.ndarray | None = None  # (P,) int32 per Blender polygon
+    corners_in_order: bool = False  # face_corners is 0..C-1: the output faces are the polygons
 
 
 def _get(collection, attr: str, n: int, dtype, width: int = 1) -> np.ndarray:
@@ -93,7 +94,8 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
         face_sizes = _get(me.polygons, "loop_total", n_polys, np.int32).astype(np.int64)
         face_corners = np.arange(n_corners, dtype=np.int64)
         face_source = np.arange(n_polys, dtype=np.int64)
-    arrays = CornerArrays(positions, corner_vert, face_sizes, face_corners, face_source)
+    arrays = CornerArrays(positions, corner_vert, face_sizes, face_corners, face_source,
+                          corners_in_order=not triangulate)
     if normals and n_corners:
         arrays.normals = _get(me.corner_normals, "vector", n_corners, np.float32, 3)
         arrays.vertex_normals = _get(me.vertex_normals, "vector", n_verts, np.float32, 3)
@@ -215,11 +217,9 @@ def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Me
 
     # float32 all through: Blender's data is float32, so float64 would add bytes, not precision.
     pts = np.asarray(points, dtype=np.float32)
-    positions = np.take(a.positions, origin, axis=0) @ pts.T
-    face_corners = a.face_corners
-    if flip and len(a.face_sizes):
-        face_corners = face_corners[reversed_corner_order(a.face_sizes)]
-    faces = FaceList(a.face_sizes, np.take(corner_fv, face_corners))
+    split = len(origin) > len(a.positions)
+    positions = (np.take(a.positions, origin, axis=0) if split else a.positions) @ pts.T
+    faces = FaceList(a.face_sizes, _face_indices(a, corner_fv, flip))
     mesh = Mesh(name=name, positions=positions, faces=faces)
 
     if a.normals is not None:
@@ -255,9 +255,23 @@ def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Me
             col = np.take(a.colors, origin, axis=0)
         mesh.vertex_colors = VertexColors(np.arange(len(col), dtype=np.int64), np.clip(col, 0.0, 1.0))
 
-    if len(origin) > len(a.positions):
+    if split:
         mesh.duplication_indices = VertexDuplicationIndices(len(a.positions), origin.copy())
     return mesh
+
+
+def _face_indices(a: CornerArrays, corner_fv: np.ndarray, flip: bool) -> np.ndarray:
+    """File vertex of every face corner, in file winding (cheap paths for the common layouts)."""
+    if a.corners_in_order:  # face corners are the polygons' own, 0..C-1 (not triangulated)
+        if not flip:
+            return corner_fv
+        if (a.face_sizes == 3).all():
+            return corner_fv.reshape(-1, 3)[:, ::-1].ravel()
+        return corner_fv[reversed_corner_order(a.face_sizes)]
+    face_corners = a.face_corners
+    if flip and len(a.face_sizes):
+        face_corners = face_corners[reversed_corner_order(a.face_sizes)]
+    return np.take(corner_fv, face_corners)
 
 
 def face_materials(a: CornerArrays, n_materials: int) -> np.ndarray:
