@@ -15,6 +15,11 @@ Mapping (inverse functions for the exporter in ``materials_math``):
   map goes into a second, unconnected Image Texture node labelled "Sphere map". The raw
   TextureFilename string is kept in the custom property ``x_texture_filename``.
 
+- EffectInstance: its file name and parameters are kept in the custom properties
+  ``x_effect`` and ``x_effect_params`` (floats as float arrays, DWORDs as ints, strings as
+  strings) for the exporter; a material without TextureFilename takes the first
+  ``Texture…@Name`` string parameter (the DXSAS convention of the SDK samples) as its texture.
+
 One model Material (a top-level Material referenced by ``{Name}`` from several lists, or
 the same list instanced) gives one Blender material, shared by every mesh slot using it.
 """
@@ -24,6 +29,7 @@ from __future__ import annotations
 import os
 
 import bpy
+import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from .. import compat, materials_math
@@ -94,13 +100,35 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
     w.emission_color = emissive
     w.emission_strength = 0.0 if materials_math.is_black(emissive) else 1.0
 
-    if mat.texture_filename:
-        bmat["x_texture_filename"] = mat.texture_filename
-        ref = textures.split_texture_filename(mat.texture_filename)
+    texture = mat.texture_filename
+    if mat.effect is not None:
+        texture = texture or _keep_effect(bmat, mat.effect)
+    if texture:
+        if mat.texture_filename:
+            bmat["x_texture_filename"] = mat.texture_filename
+        ref = textures.split_texture_filename(texture)
         if ref.color:
             w.base_color_texture.image = textures.load_image(build, finder, cache, ref.color)
         if ref.sphere:
             _sphere_node(bmat, textures.load_image(build, finder, cache, ref.sphere))
+
+
+def _keep_effect(bmat: bpy.types.Material, effect) -> str | None:
+    """Store the EffectInstance on the material; return its first texture name parameter."""
+    bmat["x_effect"] = effect.filename
+    params: dict = {}
+    texture = None
+    for p in effect.params:
+        if p.kind == "floats":
+            params[p.name] = [float(v) for v in np.asarray(p.value, dtype=np.float64).ravel()]
+        elif p.kind == "dword":
+            params[p.name] = int(p.value)
+        else:
+            params[p.name] = str(p.value)
+            if texture is None and p.name.lower().startswith("texture") and p.name.lower().endswith("@name"):
+                texture = str(p.value) or None
+    bmat["x_effect_params"] = params
+    return texture
 
 
 def _sphere_node(bmat: bpy.types.Material, image: bpy.types.Image) -> None:

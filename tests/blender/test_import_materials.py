@@ -179,3 +179,24 @@ def test_missing_texture_with_a_windows_path_waits_beside_the_file(addon, clean_
     assert img.name == "Far.TGA"
     assert Path(img.filepath) == xdir / "Far.TGA"
     assert sum("not found" in w for w in result.warnings) == 1
+
+
+def test_effect_instance_is_kept_and_names_the_texture(addon, clean_scene, xdir):
+    write_bmp(xdir / "rock01.bmp")
+    effect = """EffectInstance { "textbump.fx";
+        EffectParamString { "Texture0@Name"; "Rock01.BMP"; }
+        EffectParamFloats { "Diffuse"; 4; 1.0, 0.5, 0.25, 1.0; }
+        EffectParamFloats { "Power"; 1; 32.0; }
+        EffectParamDWord { "Passes"; 2; } }"""
+    body = mesh_with_materials(f"Material Rock {{ 1;1;1;1;; 0; 0;0;0;; 0;0;0;; {effect} }}")
+    import_text(addon, xdir, body)
+    mat = bpy.data.materials["Rock"]
+    assert mat["x_effect"] == "textbump.fx"
+    params = mat["x_effect_params"]
+    assert params["Texture0@Name"] == "Rock01.BMP"
+    np.testing.assert_allclose(list(params["Diffuse"]), [1.0, 0.5, 0.25, 1.0])
+    np.testing.assert_allclose(list(params["Power"]), [32.0])
+    assert params["Passes"] == 2
+    img = principled(mat).base_color_texture.image
+    assert Path(bpy.path.abspath(img.filepath)) == xdir / "rock01.bmp"
+    assert "x_texture_filename" not in mat
