@@ -16,6 +16,7 @@ Two steps, so the splitting can be reasoned about without bpy:
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +33,7 @@ from ..xfile_core.model import (
 
 # D3DDECLTYPE_FLOAT2, D3DDECLUSAGE_TEXCOORD (FORMAT.md §6).
 _DECL_FLOAT2 = 1
+_DECL_FLOAT_N = {1: 0, 2: 1, 3: 2, 4: 3}  # D3DDECLTYPE_FLOAT1..FLOAT4
 _USAGE_TEXCOORD = 5
 # Corner normals closer than this per component are one normal: custom normals carry float noise.
 _NORMAL_STEP = 1e-5
@@ -53,6 +55,7 @@ class CornerArrays:
     colors_per_corner: bool = False
     material_index: np.ndarray | None = None  # (P,) int32 per Blender polygon
     corners_in_order: bool = False  # face_corners is 0..C-1: the output faces are the polygons
+    point_texcoords: list[tuple[int, np.ndarray]] = field(default_factory=list)  # (set, (V, k))
 
 
 def _get(collection, attr: str, n: int, dtype, width: int = 1) -> np.ndarray:
@@ -115,12 +118,31 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
         # "color" is linear, as the importer stores the file's values.
         arrays.colors = _get(col.data, "color", n, np.float32, 4)
         arrays.colors_per_corner = col.domain == "CORNER"
+    if uvs:
+        arrays.point_texcoords = _point_texcoords(me, n_verts)
     mat = attrs.get("material_index")
     if mat is not None and mat.domain == "FACE" and n_polys:
         arrays.material_index = _get(mat.data, "value", n_polys, np.int32)
     elif pos_attr is None and n_polys:
         arrays.material_index = _get(me.polygons, "material_index", n_polys, np.int32)
     return arrays
+
+
+# Per-vertex texture-coordinate sets of 1, 3 or 4 floats (cube maps), as the importer keeps
+# them: point attributes named TEXCOORD<n>. Written back as DeclData elements of usage index n.
+_TEXCOORD_NAME = re.compile(r"TEXCOORD(\d+)\Z")
+_POINT_SET_WIDTH = {"FLOAT": ("value", 1), "FLOAT_VECTOR": ("vector", 3), "FLOAT_COLOR": ("color", 4)}
+
+
+def _point_texcoords(me, n_verts: int) -> list[tuple[int, np.ndarray]]:
+    out = []
+    for attr in me.attributes:
+        m = _TEXCOORD_NAME.match(attr.name)
+        spec = _POINT_SET_WIDTH.get(attr.data_type)
+        if m is None or spec is None or attr.domain != "POINT" or attr.name in me.uv_layers:
+            continue
+        out.append((int(m.group(1)), _get(attr.data, spec[0], n_verts, np.float32, spec[1])))
+    return out
 
 
 def reversed_corner_order(sizes: np.ndarray) -> np.ndarray:
@@ -243,8 +265,10 @@ def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Me
         uv_sets.append(u)
     if uv_sets:
         mesh.uvs = uv_sets[0]
-    if len(uv_sets) > 1:
-        mesh.decl_data = _decl_texcoords(uv_sets[1:])
+    extra = [(name, u) for (name, _), u in zip(a.uv_layers[1:], uv_sets[1:], strict=True)]
+    points = [(i, np.take(v, origin, axis=0)) for i, v in a.point_texcoords]
+    if extra or points:
+        mesh.decl_data = _decl_texcoords(extra, points)
 
     if a.colors is not None:
         if a.colors_per_corner:
@@ -283,8 +307,33 @@ def face_materials(a: CornerArrays, n_materials: int) -> np.ndarray:
     return np.clip(idx, 0, max(n_materials - 1, 0))
 
 
-def _decl_texcoords(sets: list[np.ndarray]) -> DeclData:
-    """DeclData with one FLOAT2 TEXCOORD element per extra UV set (usage index 1, 2, ...)."""
-    elements = [VertexElement(_DECL_FLOAT2, 0, _USAGE_TEXCOORD, i + 1) for i in range(len(sets))]
-    inter = np.hstack([s.astype(np.float32) for s in sets])  # (V, 2k): element order per vertex
+def _decl_texcoords(uv_sets: list[tuple[str, np.ndarray]],
+                    point_sets: list[tuple[int, np.ndarray]]) -> DeclData:
+    """DeclData with a FLOAT2 TEXCOORD element per extra UV map and a FLOAT1/3/4 one per point set.
+
+    A UV map named ``TEXCOORD<n>`` (as the importer names DeclData sets) keeps usage index n;
+    other maps take the smallest free index from 1 (0 is MeshTextureCoords).
+    """
+    used = {i for i, _ in point_sets}
+    wanted = {}
+    for name, _ in uv_sets:
+        m = _TEXCOORD_NAME.match(name)
+        if m is not None and int(m.group(1)) not in used and int(m.group(1)) > 0:
+            wanted[name] = int(m.group(1))
+            used.add(int(m.group(1)))
+    columns, elements = [], []
+    free = 1
+    for name, uv in uv_sets:
+        index = wanted.get(name)
+        if index is None:
+            while free in used:
+                free += 1
+            index = free
+            used.add(index)
+        elements.append(VertexElement(_DECL_FLOAT2, 0, _USAGE_TEXCOORD, index))
+        columns.append(uv.astype(np.float32))
+    for index, values in point_sets:
+        elements.append(VertexElement(_DECL_FLOAT_N[values.shape[1]], 0, _USAGE_TEXCOORD, index))
+        columns.append(values.astype(np.float32))
+    inter = np.hstack(columns)  # (V, dwords): element order per vertex
     return DeclData(elements, np.ascontiguousarray(inter).view(np.uint32).ravel().copy())

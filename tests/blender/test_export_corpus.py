@@ -47,6 +47,9 @@ def snapshot() -> dict:
             e["corners"] = len(me.loops)
             e["uv_layers"] = len(me.uv_layers)
             e["colors"] = len(me.color_attributes)
+            # 1-, 3- and 4-float texture coordinate sets (cube maps) the importer keeps as attributes
+            e["point_sets"] = sorted((a.name, a.data_type) for a in me.attributes
+                                     if re.match(r"TEXCOORD\d+$", a.name) and a.domain == "POINT")
             mats = []
             for slot in ob.material_slots:
                 if slot.material is None:
@@ -133,8 +136,8 @@ def compare(first: dict, second: dict, atol: float, renamed: dict[str, str] | No
         assert ("deformed" in a) == ("deformed" in b), name
         if "deformed" in a:
             close_sets(a["deformed"], b["deformed"], f"{name} skinned")
-        assert (b["faces"], b["corners"], b["uv_layers"], b["colors"]) == \
-            (a["faces"], a["corners"], a["uv_layers"], a["colors"]), name
+        assert (b["faces"], b["corners"], b["uv_layers"], b["colors"], b["point_sets"]) == \
+            (a["faces"], a["corners"], a["uv_layers"], a["colors"], a["point_sets"]), name
         close_sets(a["positions"], b["positions"], name)
         assert len(b["materials"]) == len(a["materials"]), name
         for ma, mb in zip(a["materials"], b["materials"], strict=True):

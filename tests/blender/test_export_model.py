@@ -228,3 +228,25 @@ def test_scene_is_left_unchanged(addon, clean_scene):
     after = (len(bpy.data.meshes), len(bpy.data.objects), len(bpy.data.materials), ob.mode,
              [(m.name, m.show_viewport, m.show_render) for m in ob.modifiers], len(ob.data.vertices))
     assert before == after
+
+
+def test_extra_uv_maps_and_point_sets_go_to_decl_data(addon, clean_scene):
+    ob = mesh_object("Sky", *QUAD)
+    me = ob.data
+    me.uv_layers.new(name="UVMap")
+    second = np.array([[0.1, 0.2], [0.3, 0.4], [0.5, 0.6], [0.7, 0.8]], np.float32)
+    me.uv_layers.new(name="TEXCOORD3").data.foreach_set("uv", second.ravel())
+    cube = np.arange(12, dtype=np.float32).reshape(4, 3) / 10
+    me.attributes.new("TEXCOORD1", "FLOAT_VECTOR", "POINT").data.foreach_set("vector", cube.ravel())
+    model, _ = build(addon)
+    m = model.frames[0].meshes[0]
+    d = m.decl_data
+    assert [(e.type, e.usage, e.usage_index) for e in d.elements] == [(1, 5, 3), (2, 5, 1)]
+    table = d.data.view(np.float32).reshape(len(m.positions), 5)
+    order = m.duplication_indices.indices if m.duplication_indices else np.arange(4)
+    # UV set 3: per file vertex, v flipped; the cube-map set: the point values as they are
+    corner_uv = table[m.faces.indices, :2]
+    expect = second[::-1].copy()
+    expect[:, 1] = 1 - expect[:, 1]
+    np.testing.assert_allclose(corner_uv, expect, atol=1e-7)
+    np.testing.assert_allclose(table[:, 2:], cube[order], atol=0)
