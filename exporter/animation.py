@@ -35,6 +35,7 @@ from ..xfile_core.model import (
     Frame,
     Scene,
 )
+from .hierarchy import FramePoser, is_bone
 from .names import NameTable
 
 FALLBACK_TICKS_PER_SECOND = 4800
@@ -47,8 +48,6 @@ def _is_animated(ob: bpy.types.Object) -> bool:
 
 def animated_keys(tree) -> list:
     """Nodes of the frame tree whose local matrix is animated."""
-    from .scene import is_bone
-
     keys = []
     for key in tree.parent:
         if isinstance(key, tuple) and not is_bone(key):
@@ -186,7 +185,6 @@ def _set_range(plan: SetPlan, obs: list[bpy.types.Object], scene) -> tuple[int, 
 def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
                   corrections: dict[object, np.ndarray]) -> None:
     """Sample what plays, and every stashed action, into ``model.animation_sets``."""
-    from .scene import FramePoser, is_bone
 
     keys = animated_keys(tree)
     if not keys:

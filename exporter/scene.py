@@ -1,10 +1,10 @@
-"""Which objects are exported, and how they become Frames.
+"""Which objects are exported, and the model Scene they become.
 
 Mirrors the importer's rule (``importer/hierarchy.py``): one object is one Frame named
 after it, with its FrameTransformMatrix relative to the nearest exported ancestor, and a
 mesh object holds its Mesh in its own frame (Frame{Mesh}), so import -> export -> import
-gives the same objects. Empties (and armatures, cameras, lights that have exported
-children) are frames without meshes.
+gives the same objects. Empties (and cameras, lights that have exported children) are
+frames without meshes; where each frame hangs, armatures included, is ``hierarchy.py``'s.
 
 Objects that show the same mesh datablock with the same materials and nothing evaluated
 on top (no modifiers, no shape keys, or ``apply_modifiers`` off) share ONE model Mesh; the
@@ -28,13 +28,10 @@ from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
 from . import armature
 from . import mesh as mesh_mod
+from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
 from .materials import MaterialTable
 from .names import NameTable
 from .options import ExportOptions
-
-GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
-# Kept only as transforms, and only when an exported object hangs below them.
-TRANSFORM_TYPES = {"CAMERA", "LIGHT", "SPEAKER", "LIGHT_PROBE", "LATTICE", "GPENCIL", "GREASEPENCIL"}
 
 
 @dataclass
@@ -127,192 +124,13 @@ def _has_evaluated_geometry(ob: bpy.types.Object) -> bool:
     return keys is not None and len(keys.key_blocks) > 1
 
 
-def _world(ob_eval: bpy.types.Object) -> np.ndarray:
-    return np.array(ob_eval.matrix_world, dtype=np.float64)
-
-
-def _solve(parent_world: np.ndarray, world: np.ndarray) -> np.ndarray:
-    """inv(parent_world) @ world, the closest there is when the parent is singular."""
-    try:
-        return np.linalg.solve(parent_world, world)
-    except np.linalg.LinAlgError:  # a zero-scaled ancestor
-        return np.linalg.pinv(parent_world) @ world
-
-
-def _local_matrix(ob, ob_eval, world: np.ndarray, parent_world: np.ndarray | None,
-                  direct_parent: bool) -> np.ndarray:
-    """The object's matrix relative to its parent frame (``direct_parent``: its own parent)."""
-    if parent_world is None:
-        return world
-    if direct_parent and ob.parent_type == "OBJECT" and not ob.constraints:
-        # Exactly how Blender composes it (world = parent @ parent_inverse @ basis), with no
-        # inversion: a parent with a zero scale axis (files have them) cannot be inverted.
-        return np.array(ob_eval.matrix_parent_inverse, dtype=np.float64) @ \
-            np.array(ob_eval.matrix_basis, dtype=np.float64)
-    return _solve(parent_world, world)
-
-
-def is_bone(key: object) -> bool:
-    """True for a bone node of the frame tree."""
-    return isinstance(key, tuple) and key[0] == "bone"
-
-
-def instance_key(empty: bpy.types.Object, ob: bpy.types.Object) -> tuple[str, int, int]:
-    """The node of ``ob`` shown by the collection instance ``empty``."""
-    return ("inst", empty.as_pointer(), ob.as_pointer())
-
-
-class _Tree:
-    """The frame tree to write: nodes are objects (pointer) and bones (``armature.bone_key``)."""
-
-    def __init__(self, exported: list[bpy.types.Object], skin: bool) -> None:
-        self.obs = {o.as_pointer(): o for o in exported}
-        self.skin = skin
-        self.children: dict[object, list[tuple[str, object]]] = {}
-        self.merged: dict[object, bpy.types.Object] = {}  # bone key -> object written in that frame
-        self.parent: dict[object, object] = {}  # node -> parent node (None: top level)
-        self.instances: dict[object, tuple] = {}  # instance key -> (instancing empty, object)
-        for o in exported:
-            bone = self._bone_twin(o)
-            if bone is not None:
-                self.merged[bone] = o
-        merged_obs = {o.as_pointer() for o in self.merged.values()}
-        for o in exported:
-            if o.as_pointer() in merged_obs:
-                continue
-            if self.transparent(o):
-                for bone in o.data.bones:
-                    parent = (armature.bone_key(o, bone.parent.name) if bone.parent
-                              else self.frame_parent(o))
-                    self._add(parent, bone.name, armature.bone_key(o, bone.name))
-            else:
-                self._add(self.frame_parent(o), o.name, o.as_pointer())
-                if o.type == "EMPTY" and o.instance_type == "COLLECTION" and o.instance_collection:
-                    self._add_instances(o)
-        for lst in self.children.values():
-            lst.sort(key=lambda item: item[0])
-
-    def _add_instances(self, empty: bpy.types.Object) -> None:
-        """A collection instance: the collection's objects become child frames of the empty.
-
-        Their meshes are the same model Meshes as everywhere else (written once, referenced).
-        Nested instances and armatures inside an instance are written as plain frames.
-        """
-        members = [o for o in empty.instance_collection.all_objects if o.type not in TRANSFORM_TYPES]
-        inside = {o.as_pointer() for o in members}
-        for o in members:
-            key = instance_key(empty, o)
-            self.instances[key] = (empty, o)
-            p = o.parent
-            while p is not None and p.as_pointer() not in inside:
-                p = p.parent
-            self._add(empty.as_pointer() if p is None else instance_key(empty, p), o.name, key)
-
-    def _add(self, parent: object, name: str, key: object) -> None:
-        self.parent[key] = parent
-        self.children.setdefault(parent, []).append((name, key))
-
-    def _bone_twin(self, ob: bpy.types.Object) -> object:
-        """The bone whose frame held this object's mesh in the file, or None.
-
-        The importer splits a bone frame that holds a mesh (test_cube_*.x, pistol.x) into a
-        bone and an object of the same name, parented to the armature, at the frame's place;
-        writing the mesh back into the bone's frame, with the object's world as the frame's,
-        gives the file's structure again.
-        """
-        p = ob.parent
-        if ob.type not in GEOMETRY_TYPES or p is None or p.as_pointer() not in self.obs \
-                or not self.transparent(p):
-            return None
-        name = ob.get("x_name", ob.name)
-        if name not in p.data.bones:
-            return None
-        return armature.bone_key(p, name)
-
-    def transparent(self, ob: bpy.types.Object) -> bool:
-        """An armature with bones is written as its bone frames, with no frame of its own."""
-        return armature.has_bones(ob)
-
-    def frame_parent(self, ob: bpy.types.Object) -> object:
-        """The node an object's frame hangs below (None: the top level)."""
-        p = ob.parent
-        while p is not None and p.as_pointer() not in self.obs:
-            p = p.parent
-        if p is None:
-            return None
-        if self.transparent(p):
-            if ob.parent is p and ob.parent_type == "BONE" and ob.parent_bone in p.data.bones:
-                return armature.bone_key(p, ob.parent_bone)
-            return self.frame_parent(p)
-        for bone, twin in self.merged.items():
-            if twin is p:
-                return bone
-        return p.as_pointer()
-
-
-class FramePoser:
-    """World and local (Blender, column-vector) matrices of the tree's nodes in one evaluated state.
-
-    A bone frame's world is ``ArmWorld · PoseBone.matrix · C`` with a constant correction
-    ``C`` (identity, except for a bone whose frame takes a split-off object's world: see
-    ``_Tree._bone_twin``), so that animation samples stay consistent with the skin offsets.
-    """
-
-    def __init__(self, tree: _Tree, dg, corrections: dict[object, np.ndarray] | None = None) -> None:
-        self.tree = tree
-        self.dg = dg
-        self.corrections = corrections if corrections is not None else {}
-        self._worlds: dict[object, np.ndarray] = {}
-
-    def pose_world(self, key) -> np.ndarray:
-        """A bone's posed world, without the correction."""
-        arm_eval = self.tree.obs[key[1]].evaluated_get(self.dg)
-        return _world(arm_eval) @ armature.bone_pose(arm_eval, key[2])
-
-    def world(self, key) -> np.ndarray:
-        """The world matrix written for a node's frame."""
-        if key not in self._worlds:
-            if is_bone(key):
-                w = self.pose_world(key)
-                c = self.corrections.get(key)
-                self._worlds[key] = w if c is None else w @ c
-            elif isinstance(key, tuple):  # an object shown by a collection instance
-                empty, ob = self.tree.instances[key]
-                offset = np.eye(4)
-                offset[:3, 3] = -np.array(empty.instance_collection.instance_offset)
-                self._worlds[key] = self.world(empty.as_pointer()) @ offset @ \
-                    _world(ob.evaluated_get(self.dg))
-            else:
-                self._worlds[key] = _world(self.tree.obs[key].evaluated_get(self.dg))
-        return self._worlds[key]
-
-    def local(self, key) -> np.ndarray:
-        """The node's frame matrix relative to its parent frame."""
-        parent_key = self.tree.parent[key]
-        parent_world = None if parent_key is None else self.world(parent_key)
-        world = self.world(key)
-        if isinstance(key, tuple):  # bones and instanced objects
-            return world if parent_world is None else _solve(parent_world, world)
-        ob = self.tree.obs[key]
-        direct = parent_key is not None and not isinstance(parent_key, tuple) and \
-            self.tree.obs[parent_key] is ob.parent
-        return _local_matrix(ob, ob.evaluated_get(self.dg), world, parent_world, direct)
-
-
-def twin_corrections(tree: _Tree, dg) -> dict[object, np.ndarray]:
-    """``C`` per bone whose frame holds a split-off object: its world is the object's now."""
-    poser = FramePoser(tree, dg)
-    return {key: _solve(poser.pose_world(key), _world(ob.evaluated_get(dg)))
-            for key, ob in tree.merged.items()}
-
-
 def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     """The model Scene of ``objects`` (originals; their evaluated state is read)."""
     for ob in objects:
         if ob.mode == "EDIT":
             ob.update_from_editmode()  # the evaluated depsgraph and ob.data both need the edit
     dg = build.context.evaluated_depsgraph_get()
-    tree = _Tree(_exported_set(objects), build.options.export_skin)
+    tree = FrameTree(_exported_set(objects), build.options.export_skin)
     corrections = twin_corrections(tree, dg)
     poser = FramePoser(tree, dg, corrections)
     scene = Scene()
