@@ -112,6 +112,7 @@ class Decoder:
         self.by_name: dict[str, list[object]] = {}
         self.by_guid: dict[str, object] = {}
         self._warned: set[str] = set()
+        self.current: DataObject | None = None  # the object being decoded, for messages
 
     def warn(self, message: str) -> None:
         if message not in self._warned:
@@ -202,6 +203,7 @@ class Decoder:
                         "names no earlier mesh; ignored"
                     )
             elif child.is_a("FrameTransformMatrix"):
+                self.current = child
                 frame.matrix = _matrix(member(child, "frameMatrix"))
             elif child.is_a("Frame"):
                 sub = Frame(name=child.name)
@@ -218,6 +220,7 @@ class Decoder:
 
     # -- meshes ----------------------------------------------------------------------------
     def mesh(self, obj: DataObject) -> Mesh:
+        self.current = obj
         mesh = Mesh(
             name=obj.name,
             positions=_table(member(obj, "vertices"), 3),
@@ -229,6 +232,7 @@ class Decoder:
             if isinstance(child, Reference):
                 self.warn(f"mesh {obj.name!r}: reference {{{child.name or child.guid}}} ignored")
                 continue
+            self.current = child
             if child.is_a("MeshNormals"):
                 normals = MeshNormals(
                     _table(member(child, "normals"), 3), self._faces(child, member(child, "faceNormals"))
@@ -309,6 +313,7 @@ class Decoder:
             raise self.error(obj, f"{what} index {bad} is out of range: there are {limit} {of}")
 
     def material_list(self, obj: DataObject, n_faces: int) -> MaterialList:
+        self.current = obj
         mlist = MaterialList(
             int(member(obj, "nMaterials")), np.asarray(member(obj, "faceIndexes"), dtype=np.int64).ravel()
         )
@@ -335,6 +340,7 @@ class Decoder:
         return mlist
 
     def material(self, obj: DataObject) -> Material:
+        self.current = obj
         mat = Material(
             name=obj.name,
             face_color=_color(member(obj, "faceColor"), 4),
@@ -355,6 +361,7 @@ class Decoder:
         return mat
 
     def effect(self, obj: DataObject) -> EffectInstance:
+        self.current = obj
         eff = EffectInstance(filename=member(obj, "EffectFilename"))
         for child in obj.child_objects():
             if child.is_a("EffectParamFloats"):
@@ -376,6 +383,7 @@ class Decoder:
         return eff
 
     def patch_mesh(self, obj: DataObject) -> PatchMesh:
+        self.current = obj
         patch = PatchMesh(
             name=obj.name,
             vertices=_table(member(obj, "vertices"), 3),
@@ -430,6 +438,7 @@ class Decoder:
         return anim
 
     def animation_key(self, obj: DataObject) -> AnimationKey:
+        self.current = obj
         key_type = int(member(obj, "keyType"))
         keys = member(obj, "keys")
         n = len(keys)
@@ -464,4 +473,18 @@ def _dwords(value) -> np.ndarray:
 
 def decode_document(doc: Document) -> Scene:
     """Resolve references and build the typed model from a tree."""
-    return Decoder(doc).decode()
+    decoder = Decoder(doc)
+    try:
+        return decoder.decode()
+    except (ValueError, TypeError, IndexError, KeyError, AttributeError, OverflowError) as exc:
+        # A file that redeclares a standard template with another layout lands here.
+        where = decoder.current
+        label = (
+            f"{where.template} {where.name!r}"
+            if where is not None and where.name
+            else (where.template if where is not None else "data")
+        )
+        raise doc.error(
+            f"{label} does not have the layout its template needs ({exc})",
+            where.offset if where is not None else 0,
+        ) from None

@@ -9,6 +9,7 @@ Object nesting uses an explicit stack, so deep files cannot overflow Python's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -176,7 +177,7 @@ class Parser:
         while self.tok[0] == T.OBRACKET:
             self.advance()
             if self.tok[0] == T.NUMBERS and len(self.tok[1]) == 1:
-                dims.append(int(self.advance()[1][0]))
+                dims.append(self._count(self.advance()[1][0], f"the size of {template.name}.{name}"))
             elif self.tok[0] == T.NAME:
                 ref_name = self.advance()[1]
                 if not any(m.name == ref_name for m in template.members):
@@ -225,7 +226,7 @@ class Parser:
     def _single(self, member: Member, what: str):
         kind = member.type
         if kind in INT_TYPES:
-            return int(self.take(1, what)[0])
+            return self._integer(self.take(1, what)[0], what)
         if kind in FLOAT_TYPES:
             return float(self.take(1, what)[0])
         if kind in STRING_TYPES:
@@ -233,6 +234,17 @@ class Parser:
         if kind == "VOID":
             return None
         return self.parse_members(member.ref, what)
+
+    def _integer(self, value, what: str) -> int:
+        if value != value or value in (np.inf, -np.inf):
+            raise self.error(f"{what} must be an integer, found {value}", self.buf_offset)
+        return int(value)
+
+    def _count(self, value, what: str) -> int:
+        count = self._integer(value, what)
+        if count < 0:
+            raise self.error(f"{what} must be a count, found {count}", self.buf_offset)
+        return count
 
     def _dims(self, member: Member, scope: dict, what: str) -> list[int]:
         dims = []
@@ -248,7 +260,7 @@ class Parser:
 
     def _array(self, member: Member, scope: dict, what: str):
         dims = self._dims(member, scope, what)
-        n = int(np.prod(dims, dtype=np.int64)) if dims else 0
+        n = math.prod(dims) if dims else 0
         kind = member.type
         if kind in INT_TYPES:
             return self.take(n, what).astype(np.int64).reshape(dims)

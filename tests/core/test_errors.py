@@ -120,3 +120,37 @@ def test_binary_unknown_token():
 def test_missing_file(tmp_path):
     with pytest.raises(XFileError, match="cannot read the file"):
         read_file(tmp_path / "nope.x")
+
+
+@pytest.mark.parametrize(
+    ("declaration", "expected"),
+    [
+        (
+            b"template Mesh { <3D82AB44-62DA-11CF-AB39-0020AF71E433> DWORD nVertices; array DWORD vertices[nVertices];"
+            b" DWORD nFaces; array DWORD faces[nFaces]; [...] }",
+            "cube.x:3:1: Mesh 'm' does not have the layout its template needs",
+        ),
+        (
+            b"template Mesh { <3D82AB44-62DA-11CF-AB39-0020AF71E433> DWORD nVertices; [...] }",
+            "cube.x:3:10: 6 numbers left over after the members of Mesh m",
+        ),
+        (
+            b"template Matrix4x4 { <F6F23F45-7686-11CF-8F52-0040333594A3> array FLOAT matrix[3]; }\n"
+            b"template FrameTransformMatrix { <F6F23F41-7686-11CF-8F52-0040333594A3> Matrix4x4 frameMatrix; }",
+            "cube.x:4:11: FrameTransformMatrix does not have the layout its template needs",
+        ),
+    ],
+)
+def test_standard_templates_redeclared_with_another_layout(declaration, expected):
+    body = (
+        b"Mesh m { 4; 1; 2; 3; 4; 1; 5; }"
+        if b"Mesh" in declaration
+        else b"Frame f { FrameTransformMatrix { 1.0, 0.0, 0.0;; } }"
+    )
+    assert error_of(HEADER + declaration + b"\n" + body).startswith(expected)
+
+
+def test_overflowing_numbers():
+    assert "must be an integer, found inf" in error_of(HEADER + b"Mesh m { 1e999; }")
+    text = HEADER + b"template T { <11111111-2222-3333-4444-555555555555> array DWORD a[1e999]; }"
+    assert "must be an integer" in error_of(text)

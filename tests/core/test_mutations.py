@@ -107,3 +107,23 @@ def test_deeply_nested_templates_are_refused():
         lines.append(b"template T%d { <00000000-0000-0000-0000-%012d> T%d a; }" % (i, i, i - 1))
     with pytest.raises(XFileError, match="nests structs 33 deep"):
         read_bytes(b"\n".join(lines))
+
+
+def test_template_declarations_mutated():
+    """Swap types, sizes and names inside the file's own template declarations."""
+    data = (CORPUS / "directx-sdk-legacy-samples/Media/misc/cell.x").read_bytes()
+    words = [
+        m
+        for m in re.finditer(
+            rb"\b(DWORD|FLOAT|WORD|STRING|array|Vector|Coords2d|MeshFace)\b|\[\w+\]",
+            data[: data.index(b"Mesh ")],
+        )
+    ]
+    swaps = [b"DWORD", b"FLOAT", b"STRING", b"", b"[2]", b"[nFaces]", b"Vector", b"ColorRGBA", b"[0]"]
+    rng = random.Random(3)
+    with time_limit(60):
+        for _ in range(200):
+            mutant = data
+            for m in sorted(rng.sample(words, 3), key=lambda m: -m.start()):
+                mutant = mutant[: m.start()] + rng.choice(swaps) + mutant[m.end() :]
+            read_or_xfile_error(mutant)
