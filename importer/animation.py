@@ -427,9 +427,11 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
         if pending:
             counts = np.array([len(p[3]) for p in pending])
             starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-            lefts = np.repeat(np.array([p[5] for p in pending]), counts, axis=0)
-            rights = np.repeat(np.array([p[6] for p in pending]), counts, axis=0)
-            basis = lefts @ cv(np.concatenate([p[4] for p in pending])) @ rights
+            # cv(L) = C · Lᵀ · C⁻¹: fold C and C⁻¹ into the per-animation factors first, so the
+            # per-key work is two batched products instead of four.
+            lefts = np.repeat(np.array([p[5] for p in pending]) @ cv.c4, counts, axis=0)
+            rights = np.repeat(cv.c4_inv @ np.array([p[6] for p in pending]), counts, axis=0)
+            basis = lefts @ np.swapaxes(np.concatenate([p[4] for p in pending]), -1, -2) @ rights
             loc, quat, scale = split_basis(basis, starts)
             for (tr, prefix, group, ticks, _local, _l, _r, anim), a, n in zip(pending, starts, counts,
                                                                                 strict=True):
