@@ -126,8 +126,8 @@ def test_missing_file(tmp_path):
     ("declaration", "expected"),
     [
         (
-            b"template Mesh { <3D82AB44-62DA-11CF-AB39-0020AF71E433> DWORD nVertices; array DWORD vertices[nVertices];"
-            b" DWORD nFaces; array DWORD faces[nFaces]; [...] }",
+            b"template Mesh { <3D82AB44-62DA-11CF-AB39-0020AF71E433> DWORD nVertices;"
+            b" array DWORD vertices[nVertices]; DWORD nFaces; array DWORD faces[nFaces]; [...] }",
             "cube.x:3:1: Mesh 'm' does not have the layout its template needs",
         ),
         (
