@@ -136,7 +136,8 @@ def test_missing_file(tmp_path):
         ),
         (
             b"template Matrix4x4 { <F6F23F45-7686-11CF-8F52-0040333594A3> array FLOAT matrix[3]; }\n"
-            b"template FrameTransformMatrix { <F6F23F41-7686-11CF-8F52-0040333594A3> Matrix4x4 frameMatrix; }",
+            b"template FrameTransformMatrix { <F6F23F41-7686-11CF-8F52-0040333594A3>"
+            b" Matrix4x4 frameMatrix; }",
             "cube.x:4:11: FrameTransformMatrix does not have the layout its template needs",
         ),
     ],
