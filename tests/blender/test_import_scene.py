@@ -252,3 +252,10 @@ def test_patch_meshes_are_reported_not_imported(addon, clean_scene):
     result = imp.import_scene(bpy.context, scene, imp.ImportOptions())
     assert [ob.name for ob in result.objects] == ["F"]
     assert result.warnings == ["2 PatchMesh objects are not imported (Blender has no such surfaces)"]
+
+
+def test_a_header_only_file_imports_nothing(addon, clean_scene, xdir):
+    before = datablock_names()
+    result = import_text(addon, xdir, "")
+    assert result.objects == [] and result.warnings == []
+    assert datablock_names() == before
