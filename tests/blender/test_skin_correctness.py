@@ -369,3 +369,31 @@ def test_imported_scene_moves_as_the_model_says(addon, clean_scene, corpus_dir, 
             assert err < tol, f"{rel} set {set_index} tick {tick}: skinned vertex off by {err} (size {size})"
     print(f"{rel}: worst error {worst:.2e} of the model size over {len(cases)} times; "
           f"{len(result.warnings)} warnings")
+
+
+def test_welded_vertices_keep_their_weights(addon, clean_scene, corpus_dir):
+    """merge_duplicates welds tiny.x's seams: every welded vertex still skins like its file vertices."""
+    importer = importlib.import_module(addon.__name__ + ".importer")
+    path = corpus_dir / "directx-sdk-legacy-samples/Media/Tiny/tiny.x"
+    model = xfile_core.read_file(path)
+    importer.import_file(bpy.context, str(path), importer.ImportOptions(merge_duplicates=True))
+    (mesh,) = [m for m in model.all_meshes() if m.skin_weights]
+    ob = next(o for o in bpy.data.objects if any(md.type == "ARMATURE" for md in o.modifiers))
+    assert len(ob.data.vertices) < len(mesh.positions)  # something was welded
+    # Map each file vertex to the Blender vertex at its rest place (object space, converted).
+    rest = np.empty(3 * len(ob.data.vertices))
+    ob.data.vertices.foreach_get("co", rest)
+    rest = rest.reshape(-1, 3)
+    conv = conversion_matrix()
+    key = {tuple(np.round(p, 3)): i for i, p in enumerate(rest)}
+    file_rest = np.asarray(mesh.positions, float) @ conv.T
+    target = np.array([key.get(tuple(np.round(p, 3)), -1) for p in file_rest])
+    assert (target >= 0).mean() > 0.99
+    worlds = ref_worlds(model, {a.target: a for a in model.animation_sets[0].animations}, 0)
+    ref, ok = ref_skin(mesh, worlds)
+    bpy.context.scene.frame_set(0)
+    got = _eval_world_vertices(ob)
+    use = ok & (target >= 0)
+    size = float(np.linalg.norm(file_rest.max(0) - file_rest.min(0)))
+    err = np.abs(got[target[use]] - (ref @ conv.T)[use]).max()
+    assert err < TOL * size
