@@ -95,12 +95,16 @@ class MaterialTable:
 
     def _texture_name(self, mat: bpy.types.Material, image: bpy.types.Image) -> str | None:
         raw = image.filepath_raw or image.filepath
-        if not raw:
+        packed = image.packed_file is not None
+        if not raw and not packed:
             self.warn(f"material '{mat.name}': image '{image.name}' has no file; no texture written")
             return None
-        path = os.path.normpath(bpy.path.abspath(raw, library=image.library))
+        if raw:
+            path = os.path.normpath(bpy.path.abspath(raw, library=image.library))
+        else:  # packed with no file name (glTF embeds images so): name it after the image
+            path = os.path.join(self.x_dir, _image_file_name(image))
         exists = os.path.isfile(path)
-        if not exists and not image.packed_file:
+        if not exists and not packed:
             original = mat.get("x_texture_filename")
             self.warn(f"material '{mat.name}': image file '{path}' is missing; its name is written anyway")
             if isinstance(original, str) and original:
@@ -115,9 +119,13 @@ class MaterialTable:
                 name = f"{stem}_{n}{ext}"
                 n += 1
             if name not in self.copies:
-                packed = None if exists else bytes(image.packed_file.data)
-                self.copies[name] = ImageCopy(path, os.path.join(self.x_dir, name), packed)
+                data = None if exists else bytes(image.packed_file.data)
+                self.copies[name] = ImageCopy(path, os.path.join(self.x_dir, name), data)
             return name
+        if not exists:
+            self.warn(f"material '{mat.name}': image '{image.name}' is packed into the .blend and not on "
+                      "disk; turn on Copy Images to write it beside the .x file")
+            return self._relative(path) if raw else os.path.basename(path)
         return self._relative(path)
 
     def _relative(self, path: str) -> str:
@@ -128,13 +136,25 @@ class MaterialTable:
         return rel.replace("\\", "/")
 
 
+_EXTENSIONS = {"PNG": ".png", "JPEG": ".jpg", "BMP": ".bmp", "TARGA": ".tga", "TARGA_RAW": ".tga",
+               "TIFF": ".tif", "OPEN_EXR": ".exr", "HDR": ".hdr", "WEBP": ".webp", "DDS": ".dds"}
+
+
+def _image_file_name(image: bpy.types.Image) -> str:
+    """A file name for an image that has none: its name, made file-safe, and its format's extension."""
+    stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in image.name) or "image"
+    ext = _EXTENSIONS.get(image.file_format, ".png")
+    return stem if stem.lower().endswith(ext) else stem + ext
+
+
 def copy_images(copies: dict[str, ImageCopy], warn: Callable[[str], None]) -> None:
     """Copy (or unpack) every image beside the `.x` file; failures are warnings, not errors."""
     import shutil
 
     for copy in copies.values():
-        if os.path.normcase(os.path.abspath(copy.source)) == os.path.normcase(os.path.abspath(copy.target)):
-            continue
+        src, dst = (os.path.normcase(os.path.abspath(p)) for p in (copy.source, copy.target))
+        if copy.packed is None and src == dst:
+            continue  # the image already sits beside the .x file
         try:
             if copy.packed is not None:
                 with open(copy.target, "wb") as fh:

@@ -222,3 +222,25 @@ def test_copied_images_with_one_name_do_not_collide(addon, clean_scene, xdir):
     assert [mt.texture_filename for mt in m.material_list.materials] == ["skin.png", "skin_1.png"]
     assert (out / "skin.png").read_bytes() == (xdir / "a" / "skin.png").read_bytes()
     assert (out / "skin_1.png").read_bytes() == (xdir / "b" / "skin.png").read_bytes()
+
+
+def test_packed_image_without_a_file(addon, clean_scene, xdir):
+    from test_export_roundtrip import make_image
+
+    src = make_image(xdir / "paint.png", (0.0, 1.0, 0.0, 1.0))
+    src.pack()
+    src.filepath_raw = ""  # as glTF's importer leaves embedded images
+    (xdir / "paint.png").unlink()
+    ob = cube_object("Box")
+    ob.data.materials.append(principled("Painted", image=src))
+    out = xdir / "out"
+    out.mkdir()
+    result = export(addon, out / "a.x")
+    assert result.warnings == ["material 'Painted': image 'paint' is packed into the .blend and not on disk; "
+                               "turn on Copy Images to write it beside the .x file"]
+    assert os.listdir(out) == ["a.x"]
+    result = export(addon, out / "b.x", copy_images=True)
+    assert result.warnings == []
+    (m,) = read(addon, out / "b.x").all_meshes()
+    assert m.material_list.materials[0].texture_filename == "paint.png"
+    assert (out / "paint.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
