@@ -103,7 +103,7 @@ def reimport(addon, path, **kw):
     return result
 
 
-def assert_same(before: dict, after: dict, atol: float) -> None:
+def assert_same(before: dict, after: dict, atol: float, normal_atol: float = 1e-4) -> None:
     assert sorted(before) == sorted(after)
     for name, b in before.items():
         a = after[name]
@@ -116,7 +116,8 @@ def assert_same(before: dict, after: dict, atol: float) -> None:
         ca, cb = a["corners"], b["corners"]
         assert ca.shape == cb.shape, name
         np.testing.assert_allclose(ca[:, :3], cb[:, :3], atol=atol, err_msg=f"{name} positions")
-        np.testing.assert_allclose(ca[:, 3:6], cb[:, 3:6], atol=max(atol, 1e-4), err_msg=f"{name} normals")
+        np.testing.assert_allclose(ca[:, 3:6], cb[:, 3:6], atol=max(atol, normal_atol),
+                                   err_msg=f"{name} normals")
         np.testing.assert_allclose(ca[:, 6:], cb[:, 6:], atol=atol, err_msg=f"{name} uv/colors")
         assert len(a["materials"]) == len(b["materials"]), name
         for ma, mb in zip(a["materials"], b["materials"], strict=True):
@@ -207,3 +208,26 @@ def test_round_trip_copy_images(addon, clean_scene, xdir):
     reimport(addon, path)
     red = bpy.data.materials["Red"]
     assert material_values(red)["image"] == str(out / "red.png")
+
+
+def test_round_trip_custom_normals(addon, clean_scene, xdir):
+    ob = cube_object("Bent")
+    me = ob.data
+    rng = np.random.default_rng(7)
+    n = rng.normal(size=(len(me.loops), 3)) + np.array([0.0, 0.0, 3.0])  # tilted, different per corner
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    mod(addon, "compat").set_custom_normals(me, n.astype(np.float32))
+    me.update()
+    stored = np.empty(len(me.loops) * 3, np.float32)
+    me.corner_normals.foreach_get("vector", stored)
+    stored = stored.reshape(-1, 3)
+    assert np.abs(stored - n).max() < 2e-2  # 4.2 stores custom normals compressed (~1e-2)
+    before = snapshot()
+    path = xdir / "normals.x"
+    export(addon, path, format="bin", float_size=64)
+    (m,) = mod(addon, "xfile_core").read_file(str(path)).all_meshes()
+    assert len(m.positions) == 24  # every corner has its own normal, so each is its own vertex
+    reimport(addon, path)
+    after = snapshot()
+    # 5.0 stores custom normals as floats; 4.2 re-compresses them on import
+    assert_same(before, after, 1e-6, normal_atol=1e-5 if bpy.app.version >= (5, 0, 0) else 2e-3)
