@@ -49,7 +49,11 @@ def bone_pose(arm_eval: bpy.types.Object, name: str) -> np.ndarray:
 
 
 def skinning_armature(ob: bpy.types.Object, exported: set[int]) -> bpy.types.Object | None:
-    """The exported armature that deforms ``ob`` through an enabled Armature modifier, if any."""
+    """The exported armature that deforms ``ob`` (an enabled Armature modifier, or the legacy
+    "armature deform" parenting, which acts as one), if any."""
+    p = ob.parent
+    if ob.parent_type == "ARMATURE" and p is not None and p.as_pointer() in exported and has_bones(p):
+        return p
     for m in ob.modifiers:
         if m.type == "ARMATURE" and m.show_viewport and m.object is not None \
                 and m.object.as_pointer() in exported and has_bones(m.object):

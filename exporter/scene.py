@@ -116,7 +116,7 @@ def _exported_set(obs: list[bpy.types.Object]) -> list[bpy.types.Object]:
 
 def _has_evaluated_geometry(ob: bpy.types.Object) -> bool:
     """True when the evaluated mesh can differ from ``ob.data`` (modifiers, shape keys)."""
-    if ob.type != "MESH":
+    if ob.type != "MESH" or ob.parent_type == "ARMATURE":  # armature-deform parenting deforms too
         return True
     if any(m.show_viewport for m in ob.modifiers):
         return True

@@ -168,3 +168,20 @@ def test_assimp_reads_the_bones(addon, clean_scene, xdir):
     assert out.returncode == 0
     line = next(li for li in out.stdout.splitlines() if li.startswith("Bones:"))
     assert int(line.split(":")[1]) == 2
+
+
+def test_legacy_armature_parenting_is_skinned_too(addon, clean_scene, xdir):
+    _, box = rig()
+    box.modifiers.remove(box.modifiers["Armature"])
+    box.parent_type = "ARMATURE"  # "armature deform" parenting: Blender deforms without a modifier
+    bpy.context.view_layer.update()
+    before = deformed_world(box)
+    path = xdir / "legacy.x"
+    export(addon, path, format="bin", float_size=64)
+    (m,) = mod(addon, "xfile_core").read_file(str(path)).all_meshes()
+    assert sorted(s.bone for s in m.skin_weights) == ["Fore", "Upper"]
+    export(addon, xdir / "posed.x", format="bin", float_size=64, export_skin=False)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    mod(addon, "importer").import_file(bpy.context, str(xdir / "posed.x"))
+    bpy.context.view_layer.update()
+    np.testing.assert_allclose(deformed_world(bpy.data.objects["Arm"]), before, atol=1e-5)
