@@ -73,6 +73,16 @@ def faces_from_rows(rows: Rows) -> FaceList:
     return FaceList(sizes, flat[keep])
 
 
+def faces_from_value(value) -> FaceList:
+    """MeshFace/Patch arrays as the parser gives them (numeric rows, or dicts) to a FaceList."""
+    if isinstance(value, Rows):
+        return faces_from_rows(value)
+    rows = [_struct_numbers(p) for p in value]  # positional: count, then indices
+    sizes = [int(r[0]) for r in rows]
+    idx = [int(i) for r in rows for i in r[1:]]
+    return FaceList(np.asarray(sizes, dtype=np.int64), np.asarray(idx, dtype=np.int64))
+
+
 def _table(value, width: int) -> np.ndarray:
     if isinstance(value, Rows):
         if len(value) == 0:
@@ -224,7 +234,7 @@ class Decoder:
         mesh = Mesh(
             name=obj.name,
             positions=_table(member(obj, "vertices"), 3),
-            faces=self._faces(obj, member(obj, "faces")),
+            faces=faces_from_value(member(obj, "faces")),
         )
         n_vertices, n_faces = len(mesh.positions), len(mesh.faces)
         self._check_indices(obj, mesh.faces.indices, n_vertices, "face", "vertices")
@@ -235,7 +245,7 @@ class Decoder:
             self.current = child
             if child.is_a("MeshNormals"):
                 normals = MeshNormals(
-                    _table(member(child, "normals"), 3), self._faces(child, member(child, "faceNormals"))
+                    _table(member(child, "normals"), 3), faces_from_value(member(child, "faceNormals"))
                 )
                 self._check_indices(
                     child, normals.faces.indices, len(normals.vectors), "normal face", "normals"
@@ -301,11 +311,6 @@ class Decoder:
             )
         self.remember(obj, mesh)
         return mesh
-
-    def _faces(self, obj: DataObject, value) -> FaceList:
-        if isinstance(value, Rows):
-            return faces_from_rows(value)
-        return self._faces_generic(value)
 
     def _check_indices(self, obj: DataObject, indices: np.ndarray, limit: int, what: str, of: str) -> None:
         if len(indices) and (indices.min() < 0 or indices.max() >= limit):
@@ -387,7 +392,7 @@ class Decoder:
         patch = PatchMesh(
             name=obj.name,
             vertices=_table(member(obj, "vertices"), 3),
-            patches=self._faces_generic(member(obj, "patches")),
+            patches=faces_from_value(member(obj, "patches")),
         )
         if obj.is_a("PatchMesh9"):
             patch.type, patch.degree, patch.basis = (
@@ -399,14 +404,6 @@ class Decoder:
         patch.extras = obj.child_objects()
         self.remember(obj, patch)
         return patch
-
-    def _faces_generic(self, value) -> FaceList:
-        if isinstance(value, Rows):
-            return faces_from_rows(value)
-        rows = [_struct_numbers(p) for p in value]  # positional: count, then indices
-        sizes = [int(r[0]) for r in rows]
-        idx = [int(i) for r in rows for i in r[1:]]
-        return FaceList(np.asarray(sizes, dtype=np.int64), np.asarray(idx, dtype=np.int64))
 
     # -- animation -------------------------------------------------------------------------
     def animation_set(self, obj: DataObject) -> AnimationSet:
