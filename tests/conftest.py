@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import sys
 from pathlib import Path
 
 import dev_extension
@@ -38,3 +41,35 @@ def sample_x() -> Path:
     if not path.is_file():
         pytest.fail(f"{path} is missing: run `python samples/make_sample.py`", pytrace=False)
     return path
+
+
+_EXIT_STATUS = pytest.StashKey[int]()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config.stash[_EXIT_STATUS] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Leave bpy 4.x without the C++ static destructors that crash after Python has finalized.
+
+    bpy 4.2 as a module frees its space types (and the Python classes registered in them) in a
+    C exit handler that calls into the already finalized interpreter: rc 139 after an all-green
+    run, depending on GC order (seen after in-process hypothesis tests and glTF exports; gdb:
+    bpy_class_free <- SpaceType::~SpaceType <- exit). 5.0 shuts down cleanly.
+    """
+    bpy = sys.modules.get("bpy")
+    if bpy is None or not dev_extension.running_as_module() or bpy.app.version >= (5, 0, 0):
+        return
+    status = config.stash.get(_EXIT_STATUS, 1)
+    # The crash used to be the sign of an operator left registered; keep that check explicit.
+    left = [name for name in ("IMPORT_SCENE_OT_directx_x", "EXPORT_SCENE_OT_directx_x")
+            if hasattr(bpy.types, name)]
+    if left:
+        print(f"\nio_scene_x: still registered at exit: {', '.join(left)}", file=sys.stderr)
+        status = status or 1
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
