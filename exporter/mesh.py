@@ -55,6 +55,7 @@ class CornerArrays:
     colors_per_corner: bool = False
     material_index: np.ndarray | None = None  # (P,) int32 per Blender polygon
     corners_in_order: bool = False  # face_corners is 0..C-1: the output faces are the polygons
+    normals_per_vertex: bool = False  # the normals are vertex_normals (normals_domain POINT)
     point_texcoords: list[tuple[int, np.ndarray]] = field(default_factory=list)  # (set, (V, k))
 
 
@@ -100,8 +101,12 @@ def read_arrays(me, triangulate: bool, normals: bool, uvs: bool, colors: bool) -
     arrays = CornerArrays(positions, corner_vert, face_sizes, face_corners, face_source,
                           corners_in_order=not triangulate)
     if normals and n_corners:
-        arrays.normals = _get(me.corner_normals, "vector", n_corners, np.float32, 3)
         arrays.vertex_normals = _get(me.vertex_normals, "vector", n_verts, np.float32, 3)
+        # normals_domain POINT: every corner has its vertex's normal (smooth, no sharp edges, no
+        # custom normals), so normals split nothing and the corner array is not needed at all.
+        arrays.normals_per_vertex = me.normals_domain == "POINT"
+        if not arrays.normals_per_vertex:
+            arrays.normals = _get(me.corner_normals, "vector", n_corners, np.float32, 3)
     if uvs:
         for layer in _uv_layer_order(me):
             attr = attrs.get(layer.name)
@@ -200,15 +205,17 @@ def split_vertices(a: CornerArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     source corner of every file vertex or -1 for a vertex no face uses)."""
     n_verts = len(a.positions)
     n_corners = len(a.corner_vert)
-    cv = a.corner_vert.astype(np.int64)
-    origin = np.arange(n_verts, dtype=np.int64)
+    # int32 indices while they fit: half the memory traffic of int64 on million-corner meshes.
+    itype = np.int32 if n_verts + n_corners < 2**31 else np.int64
+    cv = a.corner_vert.astype(itype, copy=False)
+    origin = np.arange(n_verts, dtype=itype)
     # Any corner of a vertex can represent it: whichever write wins for a repeated index.
-    rep = np.full(n_verts, -1, dtype=np.int64)
-    rep[cv] = np.arange(n_corners, dtype=np.int64)
+    rep = np.full(n_verts, -1, dtype=itype)
+    rep[cv] = np.arange(n_corners, dtype=itype)
     cols = _corner_columns(a)
     if n_corners == 0 or not cols:
         return cv, origin, rep
-    repc = rep[cv]
+    repc = np.take(rep, cv)
     differs = np.zeros(n_corners, dtype=bool)
     for k, col in enumerate(cols):
         differs |= _differs_from(col, repc, _NORMAL_STEP if k == 0 and a.normals is not None else 0.0)
@@ -223,10 +230,10 @@ def split_vertices(a: CornerArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     corner_file_vertex = cv.copy()
-    corner_file_vertex[diff_idx] = n_verts + rank[inverse.reshape(-1)]
+    corner_file_vertex[diff_idx] = n_verts + rank[inverse.reshape(-1)].astype(itype)
     extra_src = diff_idx[first[order]]
     return (corner_file_vertex, np.concatenate([origin, cv[extra_src]]),
-            np.concatenate([rep, extra_src]))
+            np.concatenate([rep, extra_src.astype(itype)]))
 
 
 def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Mesh:
@@ -244,10 +251,15 @@ def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Me
     faces = FaceList(a.face_sizes, _face_indices(a, corner_fv, flip))
     mesh = Mesh(name=name, positions=positions, faces=faces)
 
-    if a.normals is not None:
+    if a.normals_per_vertex:
+        n = np.take(a.vertex_normals, origin, axis=0) if split else a.vertex_normals
+    elif a.normals is not None:
         n = np.take(a.normals, src, axis=0) if len(a.normals) else np.zeros((len(origin), 3), np.float32)
         if a.vertex_normals is not None and not all_used:
             n[~used] = a.vertex_normals[origin[~used]]
+    else:
+        n = None
+    if n is not None:
         # `points` is a uniform scale times a rotation/mirror: without the scale it is its own
         # inverse transpose, so unit normals stay unit.
         p64 = np.asarray(points, dtype=np.float64)
