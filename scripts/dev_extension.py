@@ -107,3 +107,19 @@ def blender_ext_tool() -> str:
     import bl_pkg
 
     return os.path.join(os.path.dirname(bl_pkg.__file__), "cli", "blender_ext.py")
+
+
+def leave(rc: int) -> None:
+    """Exit with ``rc``; under bpy 4.x skip the interpreter teardown, which can crash.
+
+    bpy 4.2 as a module frees its space types in a C exit handler that calls into the finalized
+    interpreter (rc 139 after any glTF export, and at times after a clean run); 5.0 is fine.
+    """
+    import bpy
+
+    if running_as_module() and bpy.app.version < (5, 0, 0):
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(rc)
+    sys.exit(rc)

@@ -10,7 +10,6 @@ in a Blender with the extension installed, ``blender -c x_convert ARGS...`` is t
 
 from __future__ import annotations
 
-import os
 import sys
 
 import dev_extension
@@ -28,18 +27,5 @@ def main(argv: list[str]) -> int:
         dev_extension.disable(ext)
 
 
-def leave(rc: int) -> None:
-    """Exit with ``rc``, working around bpy 4.2's crash at interpreter exit after a glTF export."""
-    import bpy
-
-    if dev_extension.running_as_module() and bpy.app.version < (5, 0, 0):
-        # bpy 4.2 (module) segfaults at exit after any export_scene.gltf, even of an empty scene;
-        # every output is closed by now, so skip the interpreter teardown.
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(rc)
-    sys.exit(rc)
-
-
 if __name__ == "__main__":
-    leave(main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]))
+    dev_extension.leave(main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]))
