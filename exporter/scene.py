@@ -228,7 +228,8 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
             _skin(build, mesh, ob, me, skin)
     else:
         # The bind shape of a skinned mesh in edit mode: the original object, no modifiers.
-        source = ob_eval if opts.apply_modifiers and skin is None else ob
+        # Curves, text and metaballs only have geometry once evaluated, so they always are.
+        source = ob_eval if (opts.apply_modifiers or ob.type != "MESH") and skin is None else ob
         me = source.to_mesh(preserve_all_data_layers=True, depsgraph=dg)
         try:
             mesh = _convert(build, me, key, name_src, slots, ob.name)

@@ -189,7 +189,7 @@ def test_edit_mode_exports_the_edit_and_stays_in_edit_mode(addon, clean_scene, x
     assert m.material_list.face_indexes.tolist() == [1] * 5
 
 
-def test_curve_object_is_exported_as_its_mesh(addon, clean_scene, xdir):
+def test_curve_and_metaball_objects_are_exported_as_their_meshes(addon, clean_scene, xdir):
     cu = bpy.data.curves.new("Ring", "CURVE")
     cu.dimensions = "3D"
     cu.bevel_depth = 0.1
@@ -199,10 +199,14 @@ def test_curve_object_is_exported_as_its_mesh(addon, clean_scene, xdir):
         p.co = (xy[0], xy[1], 0.0, 1.0)
     spline.use_cyclic_u = True
     link(bpy.data.objects.new("Ring", cu))
+    mb = bpy.data.metaballs.new("Blob")
+    mb.elements.new()
+    link(bpy.data.objects.new("Blob", mb))
     path = xdir / "curve.x"
-    result = export(addon, path)
-    assert result.meshes == 1 and result.faces > 0
-    assert len(bpy.data.meshes) == 0  # the temporary mesh is gone
+    for apply in (True, False):  # curves and metaballs have geometry only once evaluated
+        result = export(addon, path, apply_modifiers=apply)
+        assert result.meshes == 2 and result.faces > 0 and result.warnings == []
+    assert len(bpy.data.meshes) == 0  # the temporary meshes are gone
 
 
 def test_copied_images_with_one_name_do_not_collide(addon, clean_scene, xdir):
