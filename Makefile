@@ -14,7 +14,7 @@ BUILD    := build
 .PHONY: setup test lint demo package bench clean
 
 setup: $(foreach v,$(VERSIONS),$(call VENV,$(v))/.stamp)
-	@command -v assimp >/dev/null || { apt-get update && apt-get install -y assimp-utils; }
+	@command -v assimp >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y assimp-utils; }
 
 # The stamp makes a second run instant; an edit here (a new pin) makes pip run again.
 $(CACHE)/venv-bpy-%/.stamp: Makefile
