@@ -7,11 +7,14 @@ Two steps, so the splitting can be reasoned about without bpy:
    ``uv_layers[i].data`` or ``loops``).
 2. :func:`build_mesh` turns them into a file mesh. `.x` keeps one normal, UV and colour
    per vertex, so a vertex is split only where its corners disagree. Every corner's
-   key (vertex, quantized normal, UV bits, corner-colour bits) is compared with the key
-   of its vertex's first corner; only the corners that differ go through ``np.unique``,
-   which keeps the usual smooth, seam-light mesh at a few array passes. The original
-   vertices keep their indices 0..V-1 and split copies are appended, so
-   VertexDuplicationIndices is ``[0..V-1, original of each copy]``.
+   normal (within 1e-5), UVs and corner colour (bit for bit) are compared with those of
+   one representative corner of its vertex; only the corners that differ go through
+   ``np.unique`` on their (vertex, quantized normal, UV bits, colour bits) keys, which
+   keeps the usual smooth, seam-light mesh at a few array passes. When Blender keeps the
+   normals per vertex (``normals_domain == 'POINT'``) they cannot split anything and are
+   not even read per corner. The original vertices keep their indices 0..V-1 and split
+   copies are appended, so VertexDuplicationIndices is ``[0..V-1, original of each copy]``
+   (written only when something was split).
 """
 
 from __future__ import annotations
