@@ -54,32 +54,27 @@ def xdir(tmp_path):
     return tmp_path
 
 
-def _require(addon, module: str, attr: str, source: str):
-    """``module.attr`` of the add-on; an xfail (visible, never a silent skip) while its file is missing.
-
-    Once ``source`` exists the test is real: an import error in it fails the test.
-    """
-    if not (dev_extension.REPO_ROOT / source).is_file():
-        pytest.xfail(f"{source} is not written yet")
+def _require(addon, module: str, attr: str):
+    """``module.attr`` of the add-on; a test that needs it fails (never skips) when it is missing."""
     mod = importlib.import_module(f"{addon.__name__}.{module}")
     if not hasattr(mod, attr):
-        pytest.fail(f"{source} exists but {module}.{attr} does not", pytrace=False)
+        pytest.fail(f"{module}.{attr} does not exist", pytrace=False)
     return getattr(mod, attr)
 
 
 @pytest.fixture
 def import_file(addon):
     """importer.import_file(context, filepath, options) -> result with .warnings."""
-    return _require(addon, "importer", "import_file", "importer/__init__.py")
+    return _require(addon, "importer", "import_file")
 
 
 @pytest.fixture
 def export_file(addon, write_tree):
     """exporter.export_file(context, filepath, options) -> result with .warnings (it needs the writer)."""
-    return _require(addon, "exporter", "export_file", "exporter/__init__.py")
+    return _require(addon, "exporter", "export_file")
 
 
 @pytest.fixture
 def write_tree(addon):
     """The codec's writer: xfile_core.write_tree(path, tree, format=..., float_size=...)."""
-    return _require(addon, "xfile_core", "write_tree", "xfile_core/writer.py")
+    return _require(addon, "xfile_core", "write_tree")
