@@ -40,13 +40,32 @@ def mesh_labels(build: ImportBuild) -> dict[int, str]:
     return labels
 
 
+def mirrored_meshes(build: ImportBuild) -> set[int]:
+    """ids of the meshes shown through a mirroring world matrix (negative determinant).
+
+    Direct3D culls by the winding on screen, after the world matrix: under a mirror the
+    file's mesh-space winding is the reverse of its outward side (Maya exports under a
+    z-flipping root frame, as in the SDK's Dwarf.x). Blender keeps an object's mesh-space
+    front side under negative scale, so these meshes get their winding reversed once more;
+    their normals already point outward. An instanced mesh follows its first frame.
+    """
+    first_world: dict[int, bool] = {}
+    for frame, _ in build.scene.all_frames():
+        for mesh in frame.meshes:
+            if id(mesh) not in first_world:
+                first_world[id(mesh)] = bool(np.linalg.det(build.file_world_matrix(frame)[:3, :3]) < 0)
+    return {k for k, mirrored in first_world.items() if mirrored}
+
+
 def build_meshes(build: ImportBuild, progress=None) -> None:
     """Create the datablock of every distinct mesh in the scene (shared by instancing frames)."""
     labels = mesh_labels(build)
+    mirrored = mirrored_meshes(build)
     for i, mesh in enumerate(build.scene.all_meshes()):
         label = labels[id(mesh)]
+        flip = build.flips_winding != (id(mesh) in mirrored)
         arrays = geometry.prepare(
-            mesh, label, build.conv_scaled, build.blender_directions, build.flips_winding,
+            mesh, label, build.conv_scaled, build.blender_directions, flip,
             build.options.use_file_normals, build.options.merge_duplicates, build.warn)
         me = create_mesh(build, names.fit(label, build.warn), arrays)
         build.mesh_data[id(mesh)] = me

@@ -204,18 +204,16 @@ def test_corpus_file_agrees_with_assimp(imported):
             assert _close(child_first, lo, hi)
 
 
-def _agreement(me: bpy.types.Mesh, mirrored: bool) -> tuple[int, int]:
+def _agreement(me: bpy.types.Mesh) -> tuple[int, int]:
     """(faces whose winding agrees with their file normals, faces where both are defined)."""
     sizes = np.empty(len(me.polygons), dtype=np.int32)
     me.polygons.foreach_get("loop_total", sizes)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     mean = np.add.reduceat(corner_normals(me), starts, axis=0)
     geo = face_normals(me)
+    # In the object's own space, also for objects under a mirroring frame: Blender keeps the
+    # mesh-space front side under negative scale (importer/mesh.py mirrored_meshes).
     dots = np.einsum("ij,ij->i", geo, mean) / np.maximum(np.linalg.norm(mean, axis=1), 1e-30)
-    if mirrored:
-        # A mirroring world matrix flips the winding on screen: D3D and Blender both turn
-        # the face round, so the file's normals agree with the mirrored winding there.
-        dots = -dots
     area = np.empty(len(me.polygons), dtype=np.float32)
     me.polygons.foreach_get("area", area)
     # Zero-area faces (3ds Max cone tips) have no winding to agree with.
@@ -248,7 +246,7 @@ def test_geometric_normals_agree_with_the_file_normals(imported):
     for ob in result.objects:
         if ob.type != "MESH" or not ob.data.has_custom_normals or not len(ob.data.polygons):
             continue
-        a, n = _agreement(ob.data, np.linalg.det(np.array(ob.matrix_world)[:3, :3]) < 0)
+        a, n = _agreement(ob.data)
         agree, total = agree + a, total + n
     if not with_normals:
         assert total == 0

@@ -408,3 +408,21 @@ def test_data_that_does_not_fit_is_repaired_with_one_warning(addon, clean_scene,
     assert warning in result.warnings
     me = only_mesh()
     assert len(me.polygons) == 1  # the geometry itself still comes in
+
+
+def test_a_mesh_under_a_mirroring_frame_faces_where_direct3d_shows_it(addon, clean_scene, xdir):
+    # Under a z-mirroring frame (Maya's exporter writes one), Direct3D still sees TRI's
+    # winding from -Z, and the mirror turns the file normal (0, 0, 1) into (0, 0, -1): the
+    # file is consistent in world space, not in mesh space.
+    body = TRIANGLE.replace("0.0;0.0;-1.0;;", "0.0;0.0;1.0;;")
+    body = f"Frame Mirror {{ FrameTransformMatrix {{ 1,0,0,0, 0,1,0,0, 0,0,-1,0, 0,0,0,1;; }} {body} }}"
+    import_text(addon, xdir, body)
+    me = only_mesh()
+    ob = bpy.data.objects["Mirror"]
+    assert np.linalg.det(np.array(ob.matrix_world)[:3, :3]) < 0
+    # Blender keeps the mesh-space front side under negative scale: winding and normals agree
+    # there, and the world turns both to Blender's front view (-Y), as Direct3D shows it.
+    np.testing.assert_allclose(face_normals(me), [[0, 1, 0]], atol=1e-6)
+    np.testing.assert_allclose(corner_normals(me), [[0, 1, 0]] * 3, atol=NORMAL_TOL)
+    world_normal = np.array(ob.matrix_world.to_3x3()) @ np.array([0.0, 1.0, 0.0])
+    np.testing.assert_allclose(world_normal, [0, -1, 0], atol=1e-6)
