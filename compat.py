@@ -17,12 +17,17 @@ import numpy as np
 HAS_CUSTOM_NORMAL_ATTRIBUTE = bpy.app.version >= (5, 0, 0)
 
 
-def set_custom_normals(me: bpy.types.Mesh, corner_normals: np.ndarray) -> None:
-    """Give every corner of ``me`` its custom normal; ``corner_normals`` is (corners, 3), unit length."""
+def set_custom_normals(me: bpy.types.Mesh, corner_normals: np.ndarray, deformed: bool = False) -> None:
+    """Give every corner of ``me`` its custom normal; ``corner_normals`` is (corners, 3), unit length.
+
+    ``deformed``: the mesh will be deformed (an Armature modifier). 5.0's fast "free" normals
+    (a FLOAT_VECTOR custom_normal attribute) do not turn with the deformation, so such meshes
+    take the slower fan-space normals that do, as in 4.2.
+    """
     normals = np.ascontiguousarray(corner_normals, dtype=np.float32).reshape(-1, 3)
     if len(normals) != len(me.loops):
         raise ValueError(f"{len(normals)} normals for {len(me.loops)} corners")
-    if HAS_CUSTOM_NORMAL_ATTRIBUTE:
+    if HAS_CUSTOM_NORMAL_ATTRIBUTE and not deformed:
         attr = me.attributes.get("custom_normal")
         if attr is not None:
             me.attributes.remove(attr)
@@ -58,12 +63,15 @@ def _split_fans_at_zero_area_faces(me: bpy.types.Mesh) -> None:
     sharp_attr.data.foreach_set("value", sharp)
 
 
-def set_custom_vertex_normals(me: bpy.types.Mesh, vertex_normals: np.ndarray) -> None:
-    """Custom normals given per vertex (every corner of a vertex shares it); (vertices, 3), unit."""
+def set_custom_vertex_normals(me: bpy.types.Mesh, vertex_normals: np.ndarray, deformed: bool = False) -> None:
+    """Custom normals given per vertex (every corner of a vertex shares it); (vertices, 3), unit.
+
+    ``deformed`` as in :func:`set_custom_normals`.
+    """
     normals = np.ascontiguousarray(vertex_normals, dtype=np.float32).reshape(-1, 3)
     if len(normals) != len(me.vertices):
         raise ValueError(f"{len(normals)} normals for {len(me.vertices)} vertices")
-    if HAS_CUSTOM_NORMAL_ATTRIBUTE:
+    if HAS_CUSTOM_NORMAL_ATTRIBUTE and not deformed:
         attr = me.attributes.get("custom_normal")
         if attr is not None:
             me.attributes.remove(attr)

@@ -67,7 +67,9 @@ def build_meshes(build: ImportBuild, progress=None) -> None:
         arrays = geometry.prepare(
             mesh, label, build.conv_scaled, build.blender_directions, flip,
             build.options.use_file_normals, build.options.merge_duplicates, build.warn)
-        me = create_mesh(build, names.fit(label, build.warn), arrays)
+        # Skinned meshes get an Armature modifier: their custom normals must follow it.
+        deformed = bool(build.options.import_skin and mesh.skin_weights)
+        me = create_mesh(build, names.fit(label, build.warn), arrays, deformed)
         build.mesh_data[id(mesh)] = me
         build.vertex_maps[id(mesh)] = (arrays.vertex_map if arrays.vertex_map is not None
                                        else np.arange(len(mesh.positions), dtype=np.int64))
@@ -75,7 +77,8 @@ def build_meshes(build: ImportBuild, progress=None) -> None:
             progress(i + 1)
 
 
-def create_mesh(build: ImportBuild, name: str, a: geometry.MeshArrays) -> bpy.types.Mesh:
+def create_mesh(build: ImportBuild, name: str, a: geometry.MeshArrays,
+                deformed: bool = False) -> bpy.types.Mesh:
     """A new mesh datablock holding the prepared arrays."""
     me = build.track(bpy.data.meshes.new(name))
     n_verts, n_corners, n_faces = len(a.positions), len(a.corner_vert), len(a.loop_start)
@@ -106,9 +109,9 @@ def create_mesh(build: ImportBuild, name: str, a: geometry.MeshArrays) -> bpy.ty
         attr = me.attributes.get("material_index") or me.attributes.new("material_index", "INT", "FACE")
         attr.data.foreach_set("value", a.material_index)
     if a.vertex_normals is not None and n_corners:
-        compat.set_custom_vertex_normals(me, a.vertex_normals)
+        compat.set_custom_vertex_normals(me, a.vertex_normals, deformed)
     elif a.normals is not None and n_corners:
-        compat.set_custom_normals(me, a.normals)
+        compat.set_custom_normals(me, a.normals, deformed)
     return me
 
 

@@ -426,3 +426,35 @@ def test_a_mesh_under_a_mirroring_frame_faces_where_direct3d_shows_it(addon, cle
     np.testing.assert_allclose(corner_normals(me), [[0, 1, 0]] * 3, atol=NORMAL_TOL)
     world_normal = np.array(ob.matrix_world.to_3x3()) @ np.array([0.0, 1.0, 0.0])
     np.testing.assert_allclose(world_normal, [0, -1, 0], atol=1e-6)
+
+
+def test_custom_normals_of_a_skinned_mesh_follow_its_armature(addon, clean_scene, xdir):
+    # The mesh's frame turns it 90 degrees about x, but Direct3D skins it with Offset · BoneWorld
+    # (both identity here), so it shows unturned: the Armature modifier turns it back, and the
+    # custom normals must turn with it (5.0's fast free normals would not).
+    body = f"""
+Frame Root {{
+  Frame Bone {{ }}
+  Frame Body {{
+    FrameTransformMatrix {{ 1,0,0,0, 0,0,1,0, 0,-1,0,0, 0,0,0,1;; }}
+    {TRIANGLE.strip()[:-1]}
+      XSkinMeshHeader {{ 1; 1; 1; }}
+      SkinWeights {{ "Bone"; 3; 0,1,2; 1.0,1.0,1.0; 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1;; }}
+    }}
+  }}
+}}
+"""
+    import_text(addon, xdir, body)
+    ob = next(o for o in bpy.data.objects if o.type == "MESH")
+    assert [m.type for m in ob.modifiers] == ["ARMATURE"]
+    ev = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    try:
+        rot = np.array(ob.matrix_world.to_3x3())
+        geo = rot @ face_normals(ev)[0]
+        shade = (rot @ corner_normals(ev).T).T
+        # As Direct3D shows it: facing its camera, i.e. Blender's front view (-Y).
+        np.testing.assert_allclose(geo / np.linalg.norm(geo), [0, -1, 0], atol=1e-4)
+        np.testing.assert_allclose(shade / np.linalg.norm(shade, axis=1)[:, None], [[0, -1, 0]] * 3,
+                                   atol=NORMAL_TOL)
+    finally:
+        ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
