@@ -30,12 +30,15 @@ from .templates import (
     TemplateRegistry,
     standard_registry,
 )
+from .text_format import format_table
 from .tree import DataObject, Document, Reference, Rows
 
 __all__ = ["FORMATS", "write_bytes", "write_file", "write_tree", "write_tree_bytes"]
 
 _NAME_OK = re.compile(r"[A-Za-z_][A-Za-z0-9_\-.]*\Z")
 _MAX_INDENT = 16
+# Below this many values, % formatting is fast enough and keeps fields unpadded.
+_VECTORIZE_FROM = 512
 
 
 def _check_options(fmt: str, float_size: int) -> None:
@@ -206,6 +209,10 @@ class _TextWriter:
                 leaf = "%d"
             if len(arr) == 0:
                 return ""  # nothing to terminate; Assimp rejects a lone ';' here
+            if len(arr) >= _VECTORIZE_FROM:
+                fast = format_table(arr.reshape(-1, 1), leaf, ",", "")
+                if fast is not None:
+                    return fast + ";"
             return ((leaf + ",") * (len(arr) - 1) + leaf) % tuple(arr.tolist()) + ";"
         if not len(value):
             return ""
@@ -228,6 +235,10 @@ class _TextWriter:
         first = int(counts[0])
         if np.all(counts == first):
             element = self.layouts.element(template, first, self.float_fmt)[0]
+            if n >= _VECTORIZE_FROM:
+                fast = format_table(flat.reshape(n, -1), element, ",\n", "")
+                if fast is not None:
+                    return fast
             fmt = (element + ",\n") * (n - 1) + element
         else:
             cache: dict[int, str] = {}

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import CORPUS, rich_scene
+from xsamples import CORPUS, rich_scene
 
 from xfile_core import VertexColors, read_file, write_file
 from xfile_core.__main__ import main

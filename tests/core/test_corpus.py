@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import CORPUS, CORRUPT, corpus_files
+from xsamples import CORPUS, CORRUPT, corpus_files
 
 from xfile_core import XFileError, read_file
 

@@ -8,7 +8,7 @@ import signal
 from contextlib import contextmanager
 
 import pytest
-from conftest import CORPUS
+from xsamples import CORPUS
 
 from xfile_core import XFileError, read_bytes
 

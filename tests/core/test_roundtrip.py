@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import CORPUS, CORRUPT, corpus_files, rich_scene
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scene_compare import scene_differences
+from xsamples import CORPUS, CORRUPT, corpus_files, rich_scene
 
 from xfile_core import (
     AnimationKey,

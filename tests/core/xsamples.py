@@ -1,4 +1,7 @@
-"""Codec test helpers: the corpus file list and a scene that uses every model feature."""
+"""Codec test helpers: the corpus file list and a scene that uses every model feature.
+
+A module of its own rather than conftest.py: pytest imports every conftest under one name.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +9,6 @@ import os
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from xfile_core import (
     Animation,
@@ -115,8 +117,3 @@ def rich_scene() -> Scene:
     return Scene(
         frames=[root], materials=[blue], animation_sets=[AnimationSet("Walk", [anim])], ticks_per_second=4800
     )
-
-
-@pytest.fixture
-def scene() -> Scene:
-    return rich_scene()
