@@ -243,10 +243,16 @@ def test_geometric_normals_agree_with_the_file_normals(imported):
     result, scene, entry = imported
     with_normals = {id(m) for m in scene.all_meshes() if m.normals is not None and len(m.normals.vectors)}
     agree = total = 0
+    depsgraph = bpy.context.evaluated_depsgraph_get()
     for ob in result.objects:
         if ob.type != "MESH" or not ob.data.has_custom_normals or not len(ob.data.polygons):
             continue
-        a, n = _agreement(ob.data)
+        # As shown: skinned meshes deformed by their armature in the bind pose.
+        evaluated = ob.evaluated_get(depsgraph)
+        try:
+            a, n = _agreement(evaluated.to_mesh())
+        finally:
+            evaluated.to_mesh_clear()
         agree, total = agree + a, total + n
     if not with_normals:
         assert total == 0
