@@ -371,7 +371,7 @@ def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
 
 def build_armatures(build: ImportBuild, plans: list[SkeletonPlan]) -> list[ArmatureResult]:
     """Create one armature per skeleton plan, weight and parent its meshes; store results on build."""
-    results: list[ArmatureResult] = []
+    results = build.armatures
     if not build.options.import_skin:
         return results
     for plan in plans:
@@ -383,5 +383,4 @@ def build_armatures(build: ImportBuild, plans: list[SkeletonPlan]) -> list[Armat
             continue
         results.append(_build_one(build, plan))
     _parent_to_bones(build, results)
-    build.armatures = results
     return results

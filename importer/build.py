@@ -14,7 +14,7 @@ so the axis change and the global scale are applied in exactly one way:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import bpy
 import numpy as np
@@ -22,6 +22,9 @@ import numpy as np
 from .. import axes
 from ..xfile_core.model import Frame, Mesh, Scene
 from .options import ImportOptions
+
+if TYPE_CHECKING:
+    from .armature import ArmatureResult
 
 
 @dataclass
@@ -38,6 +41,9 @@ class ImportBuild:
     frame_parent: dict[int, Frame | None] = field(default_factory=dict)  # id(frame) -> parent frame
     mesh_objects: list[tuple[Mesh, bpy.types.Object, Frame | None]] = field(default_factory=list)
     pending_bone_parents: list[tuple[bpy.types.Object, Frame]] = field(default_factory=list)
+    # One per armature the armature pass made (empty until it runs, or with import_skin off);
+    # the animation pass keys their bones and skips the meshes they deform.
+    armatures: list[ArmatureResult] = field(default_factory=list)
     # id(model mesh) -> Blender vertex index of every file vertex (differs when vertices are merged)
     vertex_maps: dict[int, np.ndarray] = field(default_factory=dict)
     mesh_data: dict[int, bpy.types.Mesh] = field(default_factory=dict)  # id(model mesh) -> datablock

@@ -225,6 +225,38 @@ def test_failed_import_removes_the_armature(importer, clean_scene, monkeypatch):
     assert len(bpy.data.armatures) == 0 and len(bpy.data.objects) == 0 and len(bpy.data.meshes) == 0
 
 
+def test_armature_results_are_the_declared_build_field(importer, clean_scene, monkeypatch):
+    import dataclasses
+
+    animation = importlib.import_module(importer.__name__ + ".animation")
+    build_mod = importlib.import_module(importer.__name__ + ".build")
+    declared = {f.name: f for f in dataclasses.fields(build_mod.ImportBuild)}
+    assert declared["armatures"].default_factory() == []
+    seen = []
+    real = animation.build_actions
+
+    def spy(build):  # the real pass runs; this only notes what the armature pass left on build
+        seen.append(([(r.object.name, r.object.type, sorted(r.bone_names.values()),
+                       [ob.name for ob in r.skinned_objects]) for r in build.armatures],
+                     build.options.import_skin))
+        return real(build)
+
+    monkeypatch.setattr(animation, "build_actions", spy)
+    for skin in (True, False):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        scene, _ = rig()
+        from xfile_core import Animation, AnimationKey, AnimationSet
+
+        scene.animation_sets.append(AnimationSet("Go", [Animation(None, "Spine", [
+            AnimationKey(2, np.array([0, 10]), np.array([[0, 1, 0], [0, 2, 0]], float))])]))
+        do_import(importer, scene, import_skin=skin)
+    (with_skin, on), (without, off) = seen
+    assert on and not off
+    assert without == []  # the pass did not run: the field keeps its default
+    ((_name, kind, bones, skinned),) = with_skin
+    assert kind == "ARMATURE" and bones == ["FIRESPOT", "Hips", "Spine"] and skinned == ["Body"]
+
+
 def test_object_under_a_bone_keeps_its_place_and_follows_the_bone(importer, clean_scene):
     scene, _ = rig(pose_spine=rot_z(20) @ translation(0, 1, 0))
     gun = Mesh(name="Gun", positions=np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], float),
