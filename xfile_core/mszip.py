@@ -8,8 +8,10 @@ block's output, so it is inflated with that output as preset dictionary.
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
+from concurrent.futures import ThreadPoolExecutor
 
 from .errors import XFileError
 
@@ -84,17 +86,26 @@ def compress(payload: bytes, level: int = 1) -> bytes:
     """MSZIP-encode ``payload``: the size field and 32 KiB blocks chained by dictionary.
 
     Level 1 deflates five times faster than 6 for files a quarter larger; `.x` files are
-    written far more often than their size matters.
+    written far more often than their size matters. A block's dictionary is the previous
+    block's *input*, so blocks compress independently: zlib releases the GIL, and threads
+    use every core.
     """
-    parts = [struct.pack("<I", len(payload) + 16)]
-    previous = b""
-    for begin in range(0, len(payload), BLOCK_SIZE):
-        block = payload[begin : begin + BLOCK_SIZE]
-        if previous:
-            deflater = zlib.compressobj(level, zlib.DEFLATED, -15, zdict=previous)
+    starts = range(0, len(payload), BLOCK_SIZE)
+    view = memoryview(payload)
+
+    def block(begin: int) -> bytes:
+        data = view[begin : begin + BLOCK_SIZE]
+        if begin:
+            deflater = zlib.compressobj(level, zlib.DEFLATED, -15, zdict=view[begin - BLOCK_SIZE : begin])
         else:
             deflater = zlib.compressobj(level, zlib.DEFLATED, -15)
-        body = deflater.compress(block) + deflater.flush(zlib.Z_FINISH)
-        parts.append(struct.pack("<HH", len(block), len(body) + 2) + b"CK" + body)
-        previous = block
-    return b"".join(parts)
+        body = deflater.compress(data) + deflater.flush(zlib.Z_FINISH)
+        return struct.pack("<HH", len(data), len(body) + 2) + b"CK" + body
+
+    workers = min(len(starts) // 16, os.cpu_count() or 1)
+    if workers > 1:
+        with ThreadPoolExecutor(workers) as pool:
+            blocks = list(pool.map(block, starts, chunksize=32))
+    else:
+        blocks = [block(b) for b in starts]
+    return struct.pack("<I", len(payload) + 16) + b"".join(blocks)
