@@ -100,8 +100,10 @@ def blender_step(src: Path, out_dir: Path, render: bool) -> None:
 def render_preview(png: Path, size: int = 256) -> None:
     """A small Cycles CPU render framing every mesh (blender-notes §8)."""
     sc = bpy.context.scene
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    # The evaluated bounds: a skinned mesh is rendered as its armature deforms it.
     points = [c for o in sc.objects if o.type == 'MESH'
-              for v in o.bound_box for c in o.matrix_world @ Vector(v)]
+              for v in o.evaluated_get(depsgraph).bound_box for c in o.matrix_world @ Vector(v)]
     if not points:
         raise RuntimeError("nothing to render: the import made no mesh objects")
     cam = bpy.data.objects.new("PreviewCamera", bpy.data.cameras.new("PreviewCamera"))
@@ -109,8 +111,10 @@ def render_preview(png: Path, size: int = 256) -> None:
     sc.camera = cam
     cam.rotation_euler = (1.1, 0.0, 0.8)
     bpy.context.view_layer.update()
-    cam.location, _ = cam.camera_fit_coords(bpy.context.evaluated_depsgraph_get(), points)
-    cam.location += (cam.location - Vector(_center(points))) * 0.15  # a margin around the model
+    cam.location, _ = cam.camera_fit_coords(depsgraph, points)
+    center = Vector(_center(points))
+    cam.location += (cam.location - center) * 0.15  # a margin around the model
+    cam.data.clip_start, cam.data.clip_end = _clip_range(points, (cam.location - center).length)
     sun = bpy.data.objects.new("PreviewSun", bpy.data.lights.new("PreviewSun", 'SUN'))
     sun.data.energy = 3.0
     sun.rotation_euler = (0.6, 0.2, 0.9)
@@ -127,6 +131,19 @@ def render_preview(png: Path, size: int = 256) -> None:
     r.image_settings.file_format = 'PNG'
     r.filepath = str(png)
     bpy.ops.render.render(write_still=True)
+
+
+def _clip_range(flat: list[float], distance: float) -> tuple[float, float]:
+    """Clip start and end that keep the whole bounding box in view from ``distance`` to its center.
+
+    The default clip end (100) cuts away models larger than that (tiny.x is ~800 units tall).
+    """
+    xs, ys, zs = flat[0::3], flat[1::3], flat[2::3]
+    radius = 0.5 * Vector((max(xs) - min(xs), max(ys) - min(ys), max(zs) - min(zs))).length
+    end = 1.1 * (distance + radius) + 1e-3
+    # Start as far as is safe (depth precision), but never past the nearest point of the box.
+    start = max(0.5 * (distance - radius), end * 1e-5)
+    return start, end
 
 
 def _center(flat: list[float]) -> tuple[float, float, float]:

@@ -5,9 +5,36 @@ from __future__ import annotations
 import struct
 import subprocess
 import sys
+from pathlib import Path
 
 import bpy
+import numpy as np
 import pytest
+
+from xfile_core import FaceList, Frame, Material, MaterialList, Mesh, Scene, write_file
+
+
+def drawn_fraction(png: Path) -> float:
+    """The share of pixels that differ from the corner pixel (the world's background)."""
+    img = bpy.data.images.load(str(png))
+    try:
+        px = np.empty(img.size[0] * img.size[1] * 4, np.float32)
+        img.pixels.foreach_get(px)
+    finally:
+        bpy.data.images.remove(img)
+    rgb = px.reshape(-1, 4)[:, :3]
+    return float(np.mean(np.abs(rgb - rgb[0]).max(axis=1) > 0.05))
+
+
+def write_cube(path: Path, size: float, center: tuple[float, float, float]) -> None:
+    """A closed cube of edge ``size`` around ``center`` (file units), one orange material."""
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
+    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    mat = Material(name="Orange", face_color=np.array([1.0, 0.5, 0.1, 1.0]))
+    mesh = Mesh(name="Box", positions=corners * size + np.array(center), faces=FaceList.triangles(tris),
+                material_list=MaterialList(1, np.zeros(len(tris), np.int64), [mat]))
+    write_file(path, Scene(frames=[Frame(name="Box", matrix=np.eye(4), meshes=[mesh])]), "txt", 32)
 
 
 @pytest.mark.slow
@@ -24,6 +51,22 @@ def test_main_job_writes_binary_blend_and_preview(repo_root, import_file, sample
     png = (xdir / "sample.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert struct.unpack(">II", png[16:24]) == (256, 256)
+    # The cube shows: much of the frame is not the background.
+    assert drawn_fraction(xdir / "sample.png") > 0.1
+
+
+@pytest.mark.slow
+@pytest.mark.needs_importer
+def test_preview_camera_clips_around_models_far_larger_and_smaller_than_its_defaults(repo_root, xdir):
+    # The camera's default clip range (0.1 to 100) would show nothing of either cube.
+    write_cube(xdir / "huge.x", 2000.0, (5000.0, 300.0, -800.0))
+    write_cube(xdir / "speck.x", 0.004, (0.0, 0.01, 0.0))
+    proc = subprocess.run([sys.executable, str(repo_root / "samples" / "main_job.py"), "--out", str(xdir),
+                           str(xdir / "huge.x"), str(xdir / "speck.x")],
+                          capture_output=True, text=True, check=False, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for name in ("huge", "speck"):
+        assert drawn_fraction(xdir / f"{name}.png") > 0.1, name
 
 
 def test_main_job_fails_on_a_missing_file(repo_root, xdir):
