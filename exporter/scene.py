@@ -10,6 +10,14 @@ Objects that show the same mesh datablock with the same materials and nothing ev
 on top (no modifiers, no shape keys, or ``apply_modifiers`` off) share ONE model Mesh; the
 writer writes it once and references it by name in the other frames.
 
+Winding: the exact inverse of the importer's (``importer/mesh.py`` ``mirrored_meshes``).
+Direct3D culls by the winding on screen, after the world matrix, and Blender keeps a
+mesh's front side under negative scale, so a mesh in a frame whose world matrix mirrors
+(negative determinant) is written with its winding reversed once more than the axis
+conversion alone asks for. The determinant is taken of the frame's world as written (the
+product of the file matrices, what the importer reads back). Users of one datablock that
+disagree on mirroring get one model Mesh each, so each faces the right way in Direct3D.
+
 Global scale goes into the vertex data and the translations, never into a matrix's
 rotation part, exactly as the importer applies it.
 """
@@ -148,9 +156,15 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         if arm_ob is not None:
             skin = (arm_ob, arm_ob.evaluated_get(dg), world, lambda name, a=arm_ob: bone_frame_name(a, name),
                     lambda name, a=arm_ob: poser.world(armature.bone_key(a, name)))
-        mesh = object_mesh(build, ob, ob.evaluated_get(dg), dg, skin)
+        # file_world[-1] is the parent frame's world: the frame's own is Local · ParentWorld.
+        mirrored = bool(np.linalg.det((frame.matrix @ file_world[-1])[:3, :3]) < 0)
+        mesh = object_mesh(build, ob, ob.evaluated_get(dg), dg, skin, mirrored)
         if mesh is not None:
             frame.meshes.append(mesh)
+
+    # The file-space world (row vectors, World = Local · ParentWorld) of the frames being
+    # made, outermost first: exactly what the importer computes from the written matrices.
+    file_world = [np.eye(4)]
 
     def make(key) -> Frame:
         nonlocal count
@@ -175,8 +189,10 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         build.stats.frames += 1
         count += 1
         build.progress(count)
+        file_world.append(frame.matrix @ file_world[-1])
         for _, child in tree.children.get(key, []):
             frame.children.append(make(child))
+        file_world.pop()
         return frame
 
     for _, key in tree.children.get(None, []):
@@ -193,11 +209,12 @@ def _slot_materials(ob: bpy.types.Object) -> tuple:
 
 
 def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Object, dg,
-                skin: tuple | None = None) -> Mesh | None:
+                skin: tuple | None = None, mirrored: bool = False) -> Mesh | None:
     """The model Mesh an object shows (shared between objects where it can be), or None.
 
     ``skin`` = (armature, evaluated armature, object world, bone frame namer, bone frame
     world): the mesh is written in its bind shape with SkinWeights instead of deformed.
+    ``mirrored``: its frame's world matrix mirrors, so the winding is reversed once more.
     """
     opts = build.options
     slots = _slot_materials(ob) if opts.export_materials else ()
@@ -212,9 +229,9 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
                        f"modifiers {', '.join(others)} are not applied")
         evaluated = editing
     if evaluated or skin is not None or ob.type != "MESH":
-        key: object = ("object", ob.as_pointer())
+        key: object = ("object", ob.as_pointer(), mirrored)
     else:
-        key = ("data", ob.data.as_pointer(), tuple(m.as_pointer() if m else 0 for m in slots))
+        key = ("data", ob.data.as_pointer(), tuple(m.as_pointer() if m else 0 for m in slots), mirrored)
     if key in build.shared:
         shared = build.shared[key]
         if shared is None or opts.instance_meshes:
@@ -223,7 +240,7 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
     name_src = ob.data.name if ob.data is not None else ob.name
     if ob.type == "MESH" and not evaluated:
         me = ob.data
-        mesh = _convert(build, me, key, name_src, slots, ob.name)
+        mesh = _convert(build, me, key, name_src, slots, ob.name, mirrored)
         if mesh is not None and skin is not None:
             _skin(build, mesh, ob, me, skin)
     else:
@@ -232,7 +249,7 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
         source = ob_eval if (opts.apply_modifiers or ob.type != "MESH") and skin is None else ob
         me = source.to_mesh(preserve_all_data_layers=True, depsgraph=dg)
         try:
-            mesh = _convert(build, me, key, name_src, slots, ob.name)
+            mesh = _convert(build, me, key, name_src, slots, ob.name, mirrored)
             if mesh is not None and skin is not None:
                 _skin(build, mesh, ob, me, skin)
         finally:
@@ -258,14 +275,17 @@ def _skin(build: SceneBuild, mesh: Mesh, ob, me, skin: tuple) -> None:
 
 
 def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slots: tuple,
-             ob_name: str) -> Mesh | None:
+             ob_name: str, mirrored: bool = False) -> Mesh | None:
     opts = build.options
     if me is None or len(me.polygons) == 0:
         build.warn(f"object '{ob_name}': its mesh has no faces; written as a frame without a mesh")
         return None
     arrays = mesh_mod.read_arrays(me, opts.triangulate, opts.export_normals, opts.export_uvs,
                                   opts.export_colors)
-    mesh = mesh_mod.build_mesh(arrays, build.mesh_names.name_for(key, name), build.points, build.flip)
+    # The datablock's other mirroring gets its own mesh: renamed quietly, like copies.
+    twin = isinstance(key, tuple) and (*key[:-1], not mirrored) in build.shared
+    mesh = mesh_mod.build_mesh(arrays, build.mesh_names.name_for(key, name, quiet=twin), build.points,
+                               build.flip != mirrored)
     if slots:
         mats = [build.materials.get(m) for m in slots]
         per_face = mesh_mod.face_materials(arrays, len(mats))
