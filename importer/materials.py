@@ -17,8 +17,12 @@ Mapping (inverse functions for the exporter in ``materials_math``):
 
 - EffectInstance: its file name and parameters are kept in the custom properties
   ``x_effect`` and ``x_effect_params`` (floats as float arrays, DWORDs as ints, strings as
-  strings) for the exporter; a material without TextureFilename takes the first
-  ``Texture…@Name`` string parameter (the DXSAS convention of the SDK samples) as its texture.
+  strings) for the exporter; IDProperty ints are 32-bit signed, so a DWORD above 2^31 - 1
+  is stored wrapped (0xFFFFFFFF as -1) and the exporter unwraps it. A material without
+  TextureFilename takes the first ``Texture…@Name`` string parameter (the DXSAS convention
+  of the SDK samples) as its texture.
+
+A name longer than Blender's 63 bytes is cut, the full one kept in ``x_name`` for the exporter.
 
 One model Material (a top-level Material referenced by ``{Name}`` from several lists, or
 the same list instanced) gives one Blender material, shared by every mesh slot using it.
@@ -68,7 +72,10 @@ def material_for(build: ImportBuild, mat: Material, finder: textures.TextureFind
     found = build.materials.get(id(mat))
     if found is not None:
         return found
-    bmat = build.track(bpy.data.materials.new(names.fit(mat.name or "Material", build.warn)))
+    full = mat.name or "Material"
+    bmat = build.track(bpy.data.materials.new(names.fit(full, build.warn)))
+    if bmat.name != full and len(full.encode("utf-8")) > names.MAX_NAME_BYTES:
+        bmat["x_name"] = full
     build.materials[id(mat)] = bmat
     fill_material(build, bmat, mat, finder, cache)
     return bmat
@@ -102,7 +109,9 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
 
     texture = mat.texture_filename
     if mat.effect is not None:
-        texture = texture or _keep_effect(bmat, mat.effect)
+        # Kept even when there is a TextureFilename (which then wins as the texture).
+        effect_texture = _keep_effect(bmat, mat.effect)
+        texture = texture or effect_texture
     if texture:
         if mat.texture_filename:
             bmat["x_texture_filename"] = mat.texture_filename
@@ -122,7 +131,8 @@ def _keep_effect(bmat: bpy.types.Material, effect) -> str | None:
         if p.kind == "floats":
             params[p.name] = [float(v) for v in np.asarray(p.value, dtype=np.float64).ravel()]
         elif p.kind == "dword":
-            params[p.name] = int(p.value)
+            v = int(p.value) & 0xFFFFFFFF
+            params[p.name] = v - (1 << 32) if v >= 1 << 31 else v  # IDProperty ints are int32
         else:
             params[p.name] = str(p.value)
             if texture is None and p.name.lower().startswith("texture") and p.name.lower().endswith("@name"):

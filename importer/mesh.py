@@ -70,6 +70,8 @@ def build_meshes(build: ImportBuild, progress=None) -> None:
         # Skinned meshes get an Armature modifier: their custom normals must follow it.
         deformed = bool(build.options.import_skin and mesh.skin_weights)
         me = create_mesh(build, names.fit(label, build.warn), arrays, deformed)
+        if len(label.encode("utf-8")) > names.MAX_NAME_BYTES:
+            me["x_name"] = label  # the full name, for the exporter (Blender cut it)
         build.mesh_data[id(mesh)] = me
         build.vertex_maps[id(mesh)] = (arrays.vertex_map if arrays.vertex_map is not None
                                        else np.arange(len(mesh.positions), dtype=np.int64))
