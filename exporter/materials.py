@@ -12,6 +12,16 @@
 - An image whose file is missing keeps the importer's original TextureFilename string
   (custom property ``x_texture_filename``) when there is one, else its expected path; a
   warning names it either way.
+
+What the importer keeps in custom properties goes back into the file:
+- ``x_alpha``: the file's faceColor alpha where the importer drew alpha 0 as opaque; it is
+  written while the material's alpha is still the 1.0 the importer gave it.
+- ``x_effect`` / ``x_effect_params``: the EffectInstance, parameters in their stored order
+  (float arrays -> EffectParamFloats, ints -> EffectParamDWord, strings ->
+  EffectParamString). A texture the importer took from the effect's ``Texture…@Name``
+  parameter (the material had no TextureFilename) is not written as a TextureFilename
+  while the image is still that file.
+- ``x_name``: the full name of a material whose name Blender cut at 63 bytes.
 """
 
 from __future__ import annotations
@@ -25,7 +35,7 @@ import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from .. import materials_math
-from ..xfile_core.model import Material
+from ..xfile_core.model import EffectInstance, EffectParam, Material
 from .names import NameTable
 
 
@@ -75,21 +85,25 @@ class MaterialTable:
         return out
 
     def _convert(self, mat: bpy.types.Material) -> Material:
-        out = Material(name=self.names.name_for(mat.as_pointer(), mat.get("x_name", mat.name)))
+        full = mat.get("x_name")
+        full = full if isinstance(full, str) else mat.name
+        out = Material(name=self.names.name_for(mat.as_pointer(), full))
+        out.effect = effect_instance(mat)
         w = PrincipledBSDFWrapper(mat, is_readonly=True) if mat.node_tree else None
         if w is None or w.node_principled_bsdf is None:
             rgba = list(mat.diffuse_color)
             out.face_color = np.array(rgba[:4], dtype=np.float64)
+            out.face_color[3] = file_alpha(mat, out.face_color[3])
             out.power = materials_math.roughness_to_power(mat.roughness)
             out.specular_color = np.array(mat.specular_color[:3], dtype=np.float64) * mat.specular_intensity
             return out
-        out.face_color = np.array([*list(w.base_color)[:3], w.alpha], dtype=np.float64)
+        out.face_color = np.array([*list(w.base_color)[:3], file_alpha(mat, w.alpha)], dtype=np.float64)
         out.power = materials_math.roughness_to_power(w.roughness)
         out.specular_color = np.array(materials_math.principled_to_specular(w.specular, w.specular_tint))
         out.emissive_color = np.array(list(w.emission_color)[:3], dtype=np.float64) * w.emission_strength
         tex = w.base_color_texture
         image = tex.image if tex is not None and tex.node_image is not None else None
-        if image is not None:
+        if image is not None and not _from_effect(mat, out.effect, image):
             out.texture_filename = self._texture_name(mat, image)
         return out
 
@@ -134,6 +148,51 @@ class MaterialTable:
         except ValueError:  # another drive on Windows
             rel = path
         return rel.replace("\\", "/")
+
+
+def file_alpha(mat: bpy.types.Material, alpha: float) -> float:
+    """The faceColor alpha to write: the file's own (``x_alpha``) while the material still has
+    the opaque 1.0 the importer gave it, else the material's."""
+    kept = mat.get("x_alpha")
+    if isinstance(kept, (int, float)) and alpha == 1.0:
+        return float(kept)
+    return float(alpha)
+
+
+def effect_instance(mat: bpy.types.Material) -> EffectInstance | None:
+    """The EffectInstance the importer kept in ``x_effect`` / ``x_effect_params``, or None."""
+    filename = mat.get("x_effect")
+    if not isinstance(filename, str):
+        return None
+    params = mat.get("x_effect_params")
+    out = EffectInstance(filename=filename)
+    if not hasattr(params, "items"):
+        return out
+    for name, value in params.items():
+        if isinstance(value, str):
+            out.params.append(EffectParam("string", name, value))
+        elif isinstance(value, int):
+            # IDProperties hold 32-bit signed ints: the importer wraps DWORDs above 2^31 - 1.
+            out.params.append(EffectParam("dword", name, int(value) & 0xFFFFFFFF))
+        elif hasattr(value, "to_list") or isinstance(value, (list, tuple, float)):
+            values = value.to_list() if hasattr(value, "to_list") else value
+            out.params.append(EffectParam("floats", name, np.asarray(values, dtype=np.float64).ravel()))
+    return out
+
+
+def _from_effect(mat: bpy.types.Material, effect: EffectInstance | None, image: bpy.types.Image) -> bool:
+    """True when ``image`` is the texture the importer took from the effect's ``Texture…@Name``
+    parameter (the file had no TextureFilename): writing it again would add one."""
+    if effect is None or isinstance(mat.get("x_texture_filename"), str):
+        return False
+    name = next((p.value for p in effect.params if p.kind == "string" and p.name.lower().startswith("texture")
+                 and p.name.lower().endswith("@name") and p.value), None)
+    raw = image.filepath_raw or image.filepath
+    return bool(name) and bool(raw) and _base(name) == _base(raw)
+
+
+def _base(path: str) -> str:
+    return path.replace("\\", "/").rsplit("/", 1)[-1].lower()
 
 
 _EXTENSIONS = {"PNG": ".png", "JPEG": ".jpg", "BMP": ".bmp", "TARGA": ".tga", "TARGA_RAW": ".tga",

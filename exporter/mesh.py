@@ -149,7 +149,9 @@ def _point_texcoords(me, n_verts: int) -> list[tuple[int, np.ndarray]]:
         spec = _POINT_SET_WIDTH.get(attr.data_type)
         if m is None or spec is None or attr.domain != "POINT" or attr.name in me.uv_layers:
             continue
-        out.append((int(m.group(1)), _get(attr.data, spec[0], n_verts, np.float32, spec[1])))
+        # (V, k) for every k: _get gives a flat array for one float per vertex.
+        values = _get(attr.data, spec[0], n_verts, np.float32, spec[1])
+        out.append((int(m.group(1)), values.reshape(n_verts, -1)))
     return out
 
 
@@ -278,9 +280,11 @@ def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Me
             u[~used] = 0.0
         u[:, 1] = 1.0 - u[:, 1]  # Blender's v grows upwards, the file's downwards
         uv_sets.append(u)
-    if uv_sets:
-        mesh.uvs = uv_sets[0]
-    extra = [(name, u) for (name, _), u in zip(a.uv_layers[1:], uv_sets[1:], strict=True)]
+    main = main_uv_set([name for name, _ in a.uv_layers])
+    if main is not None:
+        mesh.uvs = uv_sets[main]
+    extra = [(name, u) for k, ((name, _), u) in enumerate(zip(a.uv_layers, uv_sets, strict=True))
+             if k != main]
     points = [(i, np.take(v, origin, axis=0)) for i, v in a.point_texcoords]
     if extra or points:
         mesh.decl_data = _decl_texcoords(extra, points)
@@ -331,18 +335,34 @@ def face_materials(a: CornerArrays, n_materials: int) -> np.ndarray:
     return np.clip(idx, 0, max(n_materials - 1, 0))
 
 
+def main_uv_set(names: list[str]) -> int | None:
+    """Which UV map (names render map first) is written as MeshTextureCoords, or None.
+
+    Maps named ``TEXCOORD<n>`` are the DeclData/FVFData sets the importer made: they go back
+    to DeclData with usage index n, so MeshTextureCoords is the first other map. Without
+    one, a ``TEXCOORD0`` map is it (MeshTextureCoords is texture set 0, and the loaders that
+    ignore DeclData read it). A mesh whose maps are all TEXCOORD1 and up writes none, as
+    its file did.
+    """
+    for k, name in enumerate(names):
+        if _TEXCOORD_NAME.match(name) is None:
+            return k
+    return names.index("TEXCOORD0") if "TEXCOORD0" in names else None
+
+
 def _decl_texcoords(uv_sets: list[tuple[str, np.ndarray]],
                     point_sets: list[tuple[int, np.ndarray]]) -> DeclData:
     """DeclData with a FLOAT2 TEXCOORD element per extra UV map and a FLOAT1/3/4 one per point set.
 
-    A UV map named ``TEXCOORD<n>`` (as the importer names DeclData sets) keeps usage index n;
-    other maps take the smallest free index from 1 (0 is MeshTextureCoords).
+    A UV map named ``TEXCOORD<n>`` (as the importer names DeclData sets) keeps usage index n,
+    0 included (a file can have both MeshTextureCoords and a DeclData set 0); other maps take
+    the smallest free index from 1 (0 is MeshTextureCoords).
     """
     used = {i for i, _ in point_sets}
     wanted = {}
     for name, _ in uv_sets:
         m = _TEXCOORD_NAME.match(name)
-        if m is not None and int(m.group(1)) not in used and int(m.group(1)) > 0:
+        if m is not None and int(m.group(1)) not in used:
             wanted[name] = int(m.group(1))
             used.add(int(m.group(1)))
     columns, elements = [], []

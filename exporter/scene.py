@@ -237,7 +237,8 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
         if shared is None or opts.instance_meshes:
             return shared
         return _copy(build, shared, key)
-    name_src = ob.data.name if ob.data is not None else ob.name
+    # x_name: the full name of a datablock whose name Blender cut at 63 bytes on import.
+    name_src = ob.data.get("x_name", ob.data.name) if ob.data is not None else ob.name
     if ob.type == "MESH" and not evaluated:
         me = ob.data
         mesh = _convert(build, me, key, name_src, slots, ob.name, mirrored)
