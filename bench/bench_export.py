@@ -13,21 +13,16 @@ timings (tests run it tiny for correctness only).
 
 from __future__ import annotations
 
-import argparse
+import importlib
 import math
 import os
 import sys
-import tempfile
-import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-import dev_extension
-
-dev_extension.isolate_user_resources()
-
-import bpy  # noqa: E402  (after isolate_user_resources, on purpose)
-import numpy as np  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import blender_runs as runs  # before bpy: it isolates the user resources (blender-notes §0)
+import bpy
+import numpy as np
 
 
 def build_grid(triangles: int) -> bpy.types.Object:
@@ -60,85 +55,44 @@ def build_grid(triangles: int) -> bpy.types.Object:
     return ob
 
 
-def timed(fn) -> float:
-    t = time.perf_counter()
-    fn()
-    return time.perf_counter() - t
-
-
 def main(argv: list[str]) -> int:
     """Run every exporter once on the same scene; print seconds and ratios to OBJ."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--triangles", type=int, default=1_000_000)
-    ap.add_argument("--out", type=Path, default=None, help="folder for the files (default: a temp dir)")
-    ap.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
-    ap.add_argument("--skip", default="", help="comma-separated: fbx, gltf")
-    args = ap.parse_args(argv)
-    skip = {s.strip() for s in args.skip.split(",") if s.strip()}
-    out = args.out or Path(tempfile.mkdtemp(prefix="bench-export-"))
-    out.mkdir(parents=True, exist_ok=True)
+    args = runs.parse_args(runs.arg_parser(__doc__, 1_000_000, "fbx, gltf"), argv, "bench-export-")
+    out, skip = args.out, args.skip
 
-    import addon_utils  # only importable once bpy is
-
-    ext = dev_extension.enable()
-    try:
-        import importlib
-
+    with runs.dev_extension_enabled() as ext:
         exporter = importlib.import_module(ext.package + ".exporter")
         ExportOptions = importlib.import_module(ext.package + ".exporter.options").ExportOptions
-        bpy.ops.wm.read_homefile(use_empty=True)
+        runs.empty_scene()
         ob = build_grid(args.triangles)
-        n_tris = len(ob.data.polygons)
-        print(f"scene: {n_tris} triangles, {len(ob.data.vertices)} vertices; "
+        print(f"scene: {len(ob.data.polygons)} triangles, {len(ob.data.vertices)} vertices; "
               f"Blender {bpy.app.version_string}")
 
-        times: dict[str, float] = {}
-        sizes: dict[str, int] = {}
-
-        def ours(fmt: str) -> None:
-            exporter.export_file(bpy.context, str(out / f"grid_{fmt}.x"), ExportOptions(format=fmt))
-
-        for fmt in ("bin", "txt"):
-            times[f"x {fmt}"] = timed(lambda fmt=fmt: ours(fmt))
-            sizes[f"x {fmt}"] = os.path.getsize(out / f"grid_{fmt}.x")
-        times["obj"] = timed(lambda: bpy.ops.wm.obj_export(filepath=str(out / "grid.obj"),
-                                                           export_materials=False))
-        sizes["obj"] = os.path.getsize(out / "grid.obj")
+        files = {"x bin": out / "grid_bin.x", "x txt": out / "grid_txt.x", "obj": out / "grid.obj",
+                 "fbx": out / "grid.fbx", "gltf": out / "grid.glb"}
+        writers = [(f"x {fmt}", lambda fmt=fmt: exporter.export_file(
+            bpy.context, str(files[f"x {fmt}"]), ExportOptions(format=fmt))) for fmt in ("bin", "txt")]
+        writers.append(("obj", lambda: runs.export_obj(files["obj"], export_materials=False)))
         if "fbx" not in skip:
-            addon_utils.enable("io_scene_fbx", default_set=False)
-            times["fbx"] = timed(lambda: bpy.ops.export_scene.fbx(filepath=str(out / "grid.fbx")))
-            sizes["fbx"] = os.path.getsize(out / "grid.fbx")
+            writers.append(("fbx", lambda: runs.export_fbx(files["fbx"])))
         if "gltf" not in skip:
-            addon_utils.enable("io_scene_gltf2", default_set=False)
-            times["gltf"] = timed(lambda: bpy.ops.export_scene.gltf(filepath=str(out / "grid.glb"),
-                                                                    export_format="GLB"))
-            sizes["gltf"] = os.path.getsize(out / "grid.glb")
+            writers.append(("gltf", lambda: runs.export_gltf(files["gltf"])))
+        # Once each, into the scene built above (the export must not empty it).
+        times = runs.time_runs(writers, 1, empty=False)
+        sizes = {name: f"{os.path.getsize(files[name]) / 1e6:.1f}" for name in times}
 
         base = times["obj"]
-        print(f"{'exporter':<8} {'seconds':>8} {'x OBJ':>7} {'MB':>8}")
-        for name, sec in times.items():
-            print(f"{name:<8} {sec:8.3f} {sec / base:7.2f} {sizes[name] / 1e6:8.1f}")
+        runs.print_ratios(times, "obj", kind="exporter", ratio_label="x OBJ", ratio_width=7,
+                          extra=("MB", sizes))
         targets = [("x bin <= OBJ", times["x bin"] <= base),
                    ("x txt <= 2x OBJ", times["x txt"] <= 2.0 * base)]
         for other in ("fbx", "gltf"):
             if other in times:
                 slowest = max(times["x bin"], times["x txt"])
                 targets.append((f"x bin and txt < {other}", slowest < times[other]))
-        for label, ok in targets:
-            print(f"target {label}: {'met' if ok else 'MISSED'}")
-        return 1 if args.check and not all(ok for _, ok in targets) else 0
-    finally:
-        # bpy 4.2 segfaults at exit while add-on operators are still registered.
-        for name in ("io_scene_fbx", "io_scene_gltf2"):
-            addon_utils.disable(name, default_set=False)
-        dev_extension.disable(ext)
+        runs.print_targets(targets)
+        return runs.exit_code(targets, args.check)
 
 
 if __name__ == "__main__":
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
-    rc = main(argv)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    # bpy 4.2's module crashes during interpreter teardown once the glTF add-on has run
-    # (rc 139 even after disabling it); skip the teardown, the results are printed.
-    os._exit(rc)
+    runs.finish(main(runs.script_args()))

@@ -242,6 +242,10 @@ def test_bench_runs_tiny(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "x bin" in proc.stdout and "x txt" in proc.stdout and "gltf" in proc.stdout
     assert "fbx py" in proc.stdout
+    # The C++ FBX importer (4.5+) is timed and is the base of the ratios only where it exists.
+    cpp = bpy.app.version >= (4, 5, 0)
+    assert ("  fbx C++: 162 verts, 64 bones, 64 groups" in proc.stdout) is cpp, proc.stdout
+    assert ("x fbx C++" if cpp else "x fbx py") in proc.stdout
 
 
 def test_batched_conversion_equals_axes_module(addon):

@@ -2,9 +2,30 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import subprocess
 import sys
+
+import bpy
+
+# Blender's C++ FBX importer, wm.fbx_import, came with 4.5: 5.0 has it, 4.2 does not.
+HAS_CPP_FBX = bpy.app.version >= (4, 5, 0)
+
+
+def _blender_runs(repo_root):
+    spec = importlib.util.spec_from_file_location("blender_runs", repo_root / "bench" / "blender_runs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_operator_detection_tells_missing_operators(repo_root):
+    runs = _blender_runs(repo_root)
+    assert runs.has_operator("wm", "obj_import")
+    assert not runs.has_operator("wm", "no_such_importer")
+    assert not runs.has_operator("no_such_module", "fbx_import")
+    assert runs.has_cpp_fbx_importer() is HAS_CPP_FBX
 
 
 def test_import_benchmark_runs_tiny(repo_root, tmp_path):
@@ -16,8 +37,11 @@ def test_import_benchmark_runs_tiny(repo_root, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     out = proc.stdout
     # Every importer read the same 1936-triangle grid (generate.grid_dims(2000) = 44 x 22 quads).
-    for name in ("x bin", "x txt", "obj", "fbx py", "gltf"):
+    assert bool(re.search(r"^  fbx C\+\+ ", out, re.M)) is HAS_CPP_FBX, out
+    for name in ("x bin", "x txt", "obj", "fbx py", "gltf") + (("fbx C++",) if HAS_CPP_FBX else ()):
         assert re.search(rf"^  {re.escape(name)}: \d+ verts, 1936 faces, custom normals True, 1 UV maps$",
                          out, re.M), (name, out)
     assert re.search(r"^  x bin +\d+\.\d{3} +\d+\.\d{2}$", out, re.M)
     assert "target 2000: x bin <= 0.8x obj:" in out
+    others = "fbx C++, fbx py, gltf" if HAS_CPP_FBX else "fbx py, gltf"
+    assert re.search(rf"^  target 2000: x bin faster than {re.escape(others)}: (met|MISSED)$", out, re.M), out
