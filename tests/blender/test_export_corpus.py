@@ -3,9 +3,16 @@ gives the same Blender data as the first import.
 
 Compared per object: name, type, parent, world matrix; per mesh: the set of world vertex
 positions (the export splits vertices where corners differ, so counts may grow), face
-count, corner count, UV layer count; per material slot: Principled values and the
-texture's file name. Written as `bin` with 64-bit floats so that nothing is lost to
-formatting; one text pass runs on a few small files.
+count, corner count, UV layer count, and corner by corner (the polygon and corner order
+survive: the export reverses each polygon's corners and the import reverses them back):
+the world position, the world corner normal and every UV map's value, and per face the
+world polygon normal, so a face turned inside out fails; per material slot: Principled
+values and the texture's file name. Written as `bin` with 64-bit floats so that nothing is
+lost to formatting; one text pass runs on a few small files.
+
+The corpus files the importer rejects by design (corrupt) are not parametrized:
+``test_rejected_corpus_files_are_still_rejected`` checks that they still are, so the
+round trip runs on exactly the files that import.
 """
 
 from __future__ import annotations
@@ -20,8 +27,28 @@ import pytest
 from test_export_common import export, material_values, mod
 
 CORPUS = Path(os.environ.get("IO_SCENE_X_CORPUS", "/work/shared/corpus"))
-FILES = sorted(p for p in CORPUS.rglob("*") if p.is_file() and p.suffix.lower() == ".x") if CORPUS.is_dir() \
-    else []
+# Corrupt on purpose (fuzzer and regression files): the importer rejects them with these errors.
+REJECTED = {
+    "assimp/test/models/X/OV_GetNextToken": r"inflates",
+    "assimp/test/models/X/malformed_skinweights_oob.x": r":218:\d+: SkinWeights: .*out of range",
+}
+
+
+def _x_files() -> list[Path]:
+    """Every corpus file that is a `.x` file by its header, whatever its extension."""
+    if not CORPUS.is_dir():
+        return []
+    out = []
+    for p in sorted(CORPUS.rglob("*")):
+        if p.is_file():
+            with open(p, "rb") as fh:
+                if fh.read(4) == b"xof ":
+                    out.append(p)
+    return out
+
+
+ALL_FILES = _x_files()
+FILES = [p for p in ALL_FILES if str(p.relative_to(CORPUS)) not in REJECTED]
 
 
 def _rel(p: Path) -> str:
@@ -43,6 +70,7 @@ def snapshot() -> dict:
             mw = e["world"]
             w = co.reshape(-1, 3).astype(np.float64) @ mw[:3, :3].T + mw[:3, 3]
             e["positions"] = np.unique(np.round(w, 3), axis=0)
+            e.update(corner_data(me, mw, w))
             e["faces"] = len(me.polygons)
             e["corners"] = len(me.loops)
             e["uv_layers"] = len(me.uv_layers)
@@ -74,6 +102,76 @@ def snapshot() -> dict:
             e["bones"] = sorted(b.name for b in ob.data.bones)
         out[ob.name] = e
     return out
+
+
+def corner_data(me: bpy.types.Mesh, mw: np.ndarray, world_points: np.ndarray) -> dict:
+    """Corner-ordered world positions, world corner normals and UVs; world polygon normals."""
+    n_c, n_p = len(me.loops), len(me.polygons)
+    cv = np.empty(n_c, np.int32)
+    me.loops.foreach_get("vertex_index", cv)
+    m3 = mw[:3, :3]
+    # Normals go by the inverse transpose (kept outward under a mirror); a zero-scaled axis
+    # has none, and the world matrices are compared anyway, so object space does there.
+    nmat = np.linalg.inv(m3) if abs(np.linalg.det(m3)) > 1e-12 else np.eye(3)
+
+    def to_world(n: np.ndarray) -> np.ndarray:
+        w = n.astype(np.float64) @ nmat
+        return w / np.maximum(np.linalg.norm(w, axis=1, keepdims=True), 1e-30)
+
+    cn = np.empty(n_c * 3, np.float32)
+    me.corner_normals.foreach_get("vector", cn)
+    fn = np.empty(n_p * 3, np.float32)
+    me.polygons.foreach_get("normal", fn)
+    area = np.empty(n_p, np.float32)
+    me.polygons.foreach_get("area", area)
+    uvs = {}
+    for layer in me.uv_layers:
+        uv = np.empty(n_c * 2, np.float32)
+        layer.data.foreach_get("uv", uv)
+        uvs[layer.name] = uv.reshape(-1, 2)
+    sizes = np.empty(n_p, np.int32)
+    me.polygons.foreach_get("loop_total", sizes)
+    fid = np.repeat(np.arange(n_p), sizes)
+    return {"corner_points": world_points[cv], "corner_normals": to_world(cn.reshape(-1, 3)),
+            "face_normals": to_world(fn.reshape(-1, 3)), "face_area": area, "uvs": uvs,
+            "corner_face": fid, "twin_face": _twin_faces(cv, fid, sizes)}
+
+
+def _twin_faces(cv: np.ndarray, fid: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """(F,) True for faces whose vertices are exactly another face's (double-sided sheets)."""
+    if not len(sizes):
+        return np.zeros(0, dtype=bool)
+    order = np.lexsort((cv, fid))  # every face's vertices, sorted, faces in order
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    pos = np.arange(len(cv)) - starts[fid]
+    table = np.full((len(sizes), int(sizes.max())), -1, dtype=np.int64)
+    table[fid, pos] = cv[order]
+    _, inverse, counts = np.unique(table, axis=0, return_inverse=True, return_counts=True)
+    return counts[inverse.reshape(-1)] > 1
+
+
+def compare_corners(name: str, a: dict, b: dict, uv_atol: float) -> None:
+    """Corner by corner and face by face: the same points, normals, UVs and orientation."""
+    extent = max(1.0, float(np.abs(a["corner_points"]).max(initial=0.0)))
+    np.testing.assert_allclose(b["corner_points"], a["corner_points"], atol=1e-4 * extent, rtol=0,
+                               err_msg=f"{name}: corner positions (corner order)")
+    assert np.array_equal(a["corner_face"], b["corner_face"]), f"{name}: polygon sizes or order differ"
+    real = a["face_area"] > 1e-10 * max(float(a["face_area"].max(initial=0.0)), 1e-30)
+    dots = np.einsum("ij,ij->i", a["face_normals"][real], b["face_normals"][real])
+    assert (dots > 0.999).all(), f"{name}: {int((dots <= 0.999).sum())} of {int(real.sum())} faces turned"
+    # 4.2 stores custom normals compressed (~1e-4); a turned or re-smoothed corner is far off.
+    cdots = np.einsum("ij,ij->i", a["corner_normals"], b["corner_normals"])
+    # Blender has no well-defined corner normal on zero-area faces, nor on a face that uses
+    # exactly another face's vertices (the importer keeps such double-sided sheets; their
+    # corners share one normal fan): 4.2 and 5.0 each give something else there.
+    undefined = ~real[a["corner_face"]] | a["twin_face"][a["corner_face"]]
+    bad = (cdots < 0.999) & ~undefined
+    assert not bad.any(), f"{name}: {int(bad.sum())} of {len(cdots)} corner normals differ, e.g. " \
+        f"{a['corner_normals'][bad][:2]} -> {b['corner_normals'][bad][:2]}"
+    assert sorted(b["uvs"]) == sorted(a["uvs"]), name
+    for layer, uv in a["uvs"].items():
+        np.testing.assert_allclose(b["uvs"][layer], uv, atol=uv_atol, rtol=0,
+                                   err_msg=f"{name}: UV map {layer}")
 
 
 def import_x(addon, path):
@@ -108,7 +206,8 @@ def close_sets(pa: np.ndarray, pb: np.ndarray, what: str) -> None:
         assert found.all(), f"{what}: {int((~found).sum())} points {label}, e.g. {x[~found][:3]}"
 
 
-def compare(first: dict, second: dict, atol: float, renamed: dict[str, str] | None = None) -> None:
+def compare(first: dict, second: dict, atol: float, renamed: dict[str, str] | None = None,
+            uv_atol: float = 1e-6) -> None:
     # Names the format does not allow ('-', '.', spaces) come back as the exporter wrote them.
     renamed = renamed or {}
     first = {renamed.get(n, n): {**e, "parent": renamed.get(e["parent"], e["parent"])}
@@ -139,6 +238,7 @@ def compare(first: dict, second: dict, atol: float, renamed: dict[str, str] | No
         assert (b["faces"], b["corners"], b["uv_layers"], b["colors"], b["point_sets"]) == \
             (a["faces"], a["corners"], a["uv_layers"], a["colors"], a["point_sets"]), name
         close_sets(a["positions"], b["positions"], name)
+        compare_corners(name, a, b, uv_atol)
         assert len(b["materials"]) == len(a["materials"]), name
         for ma, mb in zip(a["materials"], b["materials"], strict=True):
             if ma is None or mb is None:
@@ -151,14 +251,19 @@ def compare(first: dict, second: dict, atol: float, renamed: dict[str, str] | No
             np.testing.assert_allclose(mb["specular"], ma["specular"], atol=2e-3, err_msg=name)
 
 
+def test_rejected_corpus_files_are_still_rejected(addon, clean_scene):
+    xfile_error = mod(addon, "xfile_core.errors").XFileError
+    assert sorted(_rel(p) for p in ALL_FILES if _rel(p) in REJECTED) == sorted(REJECTED)
+    for rel, message in REJECTED.items():
+        with pytest.raises(xfile_error, match=message):
+            import_x(addon, CORPUS / rel)
+        assert len(bpy.data.objects) == len(bpy.data.meshes) == 0
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", FILES, ids=_rel)
 def test_corpus_round_trip(addon, clean_scene, tmp_path, path):
-    xfile_error = mod(addon, "xfile_core.errors").XFileError
-    try:
-        import_x(addon, path)
-    except xfile_error:
-        pytest.skip("the importer rejects this file (bad input by design)")
+    import_x(addon, path)
     first = snapshot()
     out = tmp_path / "again.x"
     result = export(addon, out, format="bin", float_size=64)
@@ -172,11 +277,7 @@ SMALL_TEXT = [p for p in FILES if p.stat().st_size < 60_000][:6]
 
 @pytest.mark.parametrize("path", SMALL_TEXT, ids=_rel)
 def test_corpus_round_trip_text(addon, clean_scene, tmp_path, path):
-    xfile_error = mod(addon, "xfile_core.errors").XFileError
-    try:
-        import_x(addon, path)
-    except xfile_error:
-        pytest.skip("the importer rejects this file (bad input by design)")
+    import_x(addon, path)
     first = snapshot()
     out = tmp_path / "again.x"
     result = export(addon, out, format="txt")
