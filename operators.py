@@ -205,8 +205,10 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
         name="Animation", description="Write actions as AnimationSets", default=True)
     instance_meshes: BoolProperty(
         name="Instance Shared Meshes",
-        description="Write a mesh used by several objects once and reference it; off writes a copy per "
-                    "object, which Assimp-based loaders need",
+        description="Write a mesh used by several objects once and reference it by name from the other "
+                    "objects. Turn this OFF for Assimp-based tools (and the engines and converters built "
+                    "on Assimp): they cannot read these references and fail or lose objects; off writes "
+                    "a full copy of the mesh for every object",
         default=True)
     format: EnumProperty(
         name="Format", description="File encoding", items=FORMAT_ITEMS, default="txt")

@@ -24,8 +24,9 @@ class ExportOptions:
     export_skin: bool = True
     export_animation: bool = True
     # Objects sharing a mesh: write it once and reference it ({Name}, as the format's docs show),
-    # or write a copy per frame. Assimp (and loaders built like it) cannot read the references
-    # (FORMAT.md §7.6), so pipelines through them want copies.
+    # or write a copy per frame. Assimp cannot read the references (FORMAT.md §7.6: 5.2.5
+    # rejects the file or drops the next sibling frame), so pipelines through Assimp-based
+    # tools need this off; the operator's description says so.
     instance_meshes: bool = True
     format: str = "txt"  # "txt", "bin", "tzip" or "bzip"
     float_size: int = 32  # 32 or 64

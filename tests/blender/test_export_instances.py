@@ -3,8 +3,11 @@ their meshes written once and referenced; import gives real objects at the same 
 
 from __future__ import annotations
 
+import subprocess
+
 import bpy
 import numpy as np
+import pytest
 from test_export_common import cube_object, export, link, mod, rot
 
 
@@ -78,3 +81,64 @@ def test_collection_instances_are_frames_with_shared_meshes(addon, clean_scene, 
     assert sorted(got) == sorted(want)
     for k in want:
         np.testing.assert_allclose(got[k], want[k], atol=2e-4, err_msg=k)
+
+
+def shared_mesh_scene() -> None:
+    """One mesh datablock shown by three objects: A at the origin, Copy0 and Copy1 along x."""
+    a = cube_object("A", data_name="Shared")
+    for i, x in enumerate((3.0, 6.0)):
+        link(bpy.data.objects.new(f"Copy{i}", a.data)).location = (x, 0.0, 0.0)
+    bpy.context.view_layer.update()
+
+
+def test_instance_meshes_references_read_back_as_one_shared_mesh(addon, clean_scene, xdir):
+    # The default: the mesh is written once, in A's frame, and referenced as {Shared} by the
+    # other two frames (as the format's docs show). Our reader and importer resolve it.
+    shared_mesh_scene()
+    path = xdir / "refs.x"
+    result = export(addon, path)
+    assert (result.frames, result.meshes, result.faces) == (3, 1, 6)
+    assert path.read_text().count("{ Shared }") == 2
+    model = mod(addon, "xfile_core").read_file(str(path))
+    frames = {f.name: f for f in model.frames}
+    assert sorted(frames) == ["A", "Copy0", "Copy1"]
+    assert frames["A"].meshes[0] is frames["Copy0"].meshes[0] is frames["Copy1"].meshes[0]
+    assert len(model.all_meshes()) == 1
+    bpy.ops.wm.read_homefile(use_empty=True)
+    mod(addon, "importer").import_file(bpy.context, str(path))
+    obs = {o.name: o for o in bpy.data.objects}
+    assert sorted(obs) == ["A", "Copy0", "Copy1"]
+    assert len(bpy.data.meshes) == 1 and obs["A"].data is obs["Copy0"].data is obs["Copy1"].data
+    np.testing.assert_allclose([tuple(obs[n].matrix_world.translation) for n in sorted(obs)],
+                               [(0, 0, 0), (3, 0, 0), (6, 0, 0)], atol=1e-6)
+
+
+def test_instance_meshes_off_writes_copies_that_assimp_loads(addon, clean_scene, xdir):
+    import shutil
+
+    from test_export_assimp import _point, assimp_info
+
+    if shutil.which("assimp") is None:
+        pytest.skip("assimp CLI not installed")
+    shared_mesh_scene()
+    refs, copies = xdir / "refs.x", xdir / "copies.x"
+    export(addon, refs)
+    # Why the option exists: Assimp cannot read a {Name} mesh reference inside a Frame
+    # (FORMAT.md §7.6), and 5.2.5 rejects this file outright.
+    out = subprocess.run(["assimp", "info", str(refs), "-r"], capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    result = export(addon, copies, instance_meshes=False)
+    assert (result.frames, result.meshes, result.faces, result.warnings) == (3, 3, 18, [])
+    assert "{ Shared" not in copies.read_text()
+    model = mod(addon, "xfile_core").read_file(str(copies))
+    assert len(model.all_meshes()) == 3  # three inline meshes with equal data
+    info = assimp_info(copies)
+    # Meshes per material: none here, so one each; Assimp gives every corner its own vertex.
+    assert (int(info["Nodes"]), int(info["Meshes"]), int(info["Faces"]), int(info["Vertices"])) == \
+        (4, 3, 18, 72)
+    np.testing.assert_allclose(_point(info["Minimum point"]), [-1, -1, -1], atol=1e-5)
+    np.testing.assert_allclose(_point(info["Maximum point"]), [7, 1, 1], atol=1e-5)
+    # And our importer reads the copies as three meshes.
+    bpy.ops.wm.read_homefile(use_empty=True)
+    mod(addon, "importer").import_file(bpy.context, str(copies))
+    assert len(bpy.data.meshes) == 3 and len(bpy.data.objects) == 3

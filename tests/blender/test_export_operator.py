@@ -57,3 +57,17 @@ def test_collection_exporter(addon, clean_scene, xdir):
         col.exporters[0].export_properties.filepath = str(path)
         bpy.ops.collection.exporter_export(index=0)
     assert frame_names(addon, path) == ["Inside"]
+
+
+def test_instance_meshes_says_assimp_tools_need_it_off(addon, clean_scene, xdir):
+    props = bpy.ops.export_scene.directx_x.get_rna_type().properties
+    prop = props["instance_meshes"]
+    assert prop.default is True  # referenced once (the format's own instancing) by default
+    assert "Assimp" in prop.description and "OFF" in prop.description
+    # The property reaches the exporter: off writes a copy per object.
+    a = cube_object("A", data_name="Shared")
+    b = bpy.data.objects.new("B", a.data)
+    bpy.context.scene.collection.objects.link(b)
+    path = xdir / "copies.x"
+    assert bpy.ops.export_scene.directx_x(filepath=str(path), instance_meshes=False) == {"FINISHED"}
+    assert len(mod(addon, "xfile_core").read_file(str(path)).all_meshes()) == 2
