@@ -5,10 +5,11 @@ Compared per object: name, type, parent, world matrix; per mesh: the set of worl
 positions (the export splits vertices where corners differ, so counts may grow), face
 count, corner count, UV layer count, and corner by corner (the polygon and corner order
 survive: the export reverses each polygon's corners and the import reverses them back):
-the world position, the world corner normal and every UV map's value, and per face the
-world polygon normal, so a face turned inside out fails; per material slot: Principled
-values and the texture's file name. Written as `bin` with 64-bit floats so that nothing is
-lost to formatting; one text pass runs on a few small files.
+the world position, the world corner normal, every UV map's value, the vertex colour and
+the 1/3/4-float texture sets, and per face the world polygon normal, so a face turned
+inside out fails; per material slot: Principled values and the texture's file name.
+Written as `bin` with 64-bit floats so that nothing is lost to formatting; one text pass
+runs on a few small files.
 
 The corpus files the importer rejects by design (corrupt) are not parametrized:
 ``test_rejected_corpus_files_are_still_rejected`` checks that they still are, so the
@@ -129,6 +130,16 @@ def corner_data(me: bpy.types.Mesh, mw: np.ndarray, world_points: np.ndarray) ->
         uv = np.empty(n_c * 2, np.float32)
         layer.data.foreach_get("uv", uv)
         uvs[layer.name] = uv.reshape(-1, 2)
+    # Vertex colours and 1/3/4-float texture sets, per corner (the vertex order may change).
+    for attr in list(me.color_attributes) + [a for a in me.attributes if re.match(r"TEXCOORD\d+$", a.name)
+                                              and a.domain == "POINT"]:
+        width = {"FLOAT": 1, "FLOAT_VECTOR": 3}.get(attr.data_type, 4)
+        prop = {"FLOAT": "value", "FLOAT_VECTOR": "vector"}.get(attr.data_type, "color")
+        n = n_c if attr.domain == "CORNER" else len(me.vertices)
+        values = np.empty(n * width, np.float32)
+        attr.data.foreach_get(prop, values)
+        values = values.reshape(n, width)
+        uvs["attr:" + attr.name] = values if attr.domain == "CORNER" else values[cv]
     sizes = np.empty(n_p, np.int32)
     me.polygons.foreach_get("loop_total", sizes)
     fid = np.repeat(np.arange(n_p), sizes)
