@@ -86,6 +86,10 @@ def snapshot() -> dict:
                     continue
                 v = material_values(slot.material)
                 v["image"] = os.path.basename(v["image"]).lower() if v["image"] else None
+                # What the importer keeps for the exporter must survive too.
+                kept = [k for k in ("x_alpha", "x_effect", "x_effect_params", "x_name") if k in slot.material]
+                v["kept"] = {k: slot.material[k] for k in kept}
+                v["kept"] = {k: (x.to_dict() if hasattr(x, "to_dict") else x) for k, x in v["kept"].items()}
                 mats.append(v)
             e["materials"] = mats
             if any(m.type == "ARMATURE" for m in ob.modifiers):
@@ -185,6 +189,15 @@ def compare_corners(name: str, a: dict, b: dict, uv_atol: float) -> None:
                                    err_msg=f"{name}: UV map {layer}")
 
 
+def _plain(value):
+    """IDProperty values as plain Python (float arrays as lists of float32-rounded floats)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if hasattr(value, "to_list") or isinstance(value, list):
+        return [float(np.float32(x)) for x in (value.to_list() if hasattr(value, "to_list") else value)]
+    return value
+
+
 def import_x(addon, path):
     bpy.ops.wm.read_homefile(use_empty=True)
     return mod(addon, "importer").import_file(bpy.context, str(path))
@@ -256,6 +269,7 @@ def compare(first: dict, second: dict, atol: float, renamed: dict[str, str] | No
                 assert ma is mb or (mb is not None and ma is None), name
                 continue
             assert mb["image"] == ma["image"], name
+            assert _plain(mb["kept"]) == _plain(ma["kept"]), name
             for key in ("base", "alpha", "tint", "emission"):
                 np.testing.assert_allclose(mb[key], ma[key], atol=2e-4, err_msg=f"{name} {key}")
             np.testing.assert_allclose(mb["roughness"], ma["roughness"], atol=2e-3, err_msg=name)
