@@ -7,6 +7,7 @@ in ``execute()`` so that enabling the add-on stays cheap.
 
 import dataclasses
 import os
+import traceback
 
 import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, StringProperty
@@ -74,7 +75,14 @@ def _reasons(errors: list[str], warnings: dict[str, None], report) -> None:
         report({'ERROR'}, e)
 
 
+
+def _unexpected(path: str, error: Exception) -> str:
+    """The one-line report of an error that is not the file's fault."""
+    return (f"{path}: unexpected {type(error).__name__}: {error} "
+            "(this is a bug in the DirectX add-on; the full trace is in the system console)")
+
 @orientation_helper(axis_forward='-Z', axis_up='Y')
+
 class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
     """Import DirectX .x files (text, binary or compressed)"""
 
@@ -153,6 +161,9 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
                     result = import_file(context, path, options)
                 except (XFileError, OSError) as e:
                     errors.append(str(e))
+                except Exception as e:  # a bug of ours: say so in one line, keep the trace in the console
+                    traceback.print_exc()
+                    errors.append(_unexpected(path, e))
                 else:
                     warnings.update(dict.fromkeys(result.warnings))
                 wm.progress_update(i + 1)
@@ -236,6 +247,10 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
             result = export_file(context, self.filepath, options)
         except (XFileError, OSError) as e:
             self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        except Exception as e:  # a bug of ours: say so in one line, keep the trace in the console
+            traceback.print_exc()
+            self.report({'ERROR'}, _unexpected(self.filepath, e))
             return {'CANCELLED'}
         finally:
             wm.progress_end()

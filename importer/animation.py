@@ -212,7 +212,13 @@ def _key_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray
         by_type = {KEY_SCALE: (mtimes, s), KEY_ROTATION: (mtimes, q), KEY_POSITION: (mtimes, t)}
     if KEY_ROTATION in by_type:
         t, q = by_type[KEY_ROTATION]
-        by_type[KEY_ROTATION] = (t, q / np.linalg.norm(q, axis=1, keepdims=True))
+        norm = np.linalg.norm(q, axis=1, keepdims=True)
+        zero = ~(norm[:, 0] > 1e-12)  # also catches NaN
+        if zero.any():
+            notes.append(f"{int(zero.sum())} rotation keys are zero quaternions; read as no rotation")
+            q = np.where(zero[:, None], np.array([1.0, 0.0, 0.0, 0.0]), q)
+            norm = np.where(zero[:, None], 1.0, norm)
+        by_type[KEY_ROTATION] = (t, q / norm)
     return by_type, notes
 
 
@@ -312,7 +318,12 @@ def _tick_rate(build: ImportBuild) -> float:
     opts = build.options
     if opts.ticks_per_second and opts.ticks_per_second > 0:
         return float(opts.ticks_per_second)
-    return float(build.scene.ticks_per_second or DEFAULT_TICKS_PER_SECOND)
+    file_rate = build.scene.ticks_per_second
+    if file_rate is not None and file_rate <= 0:
+        build.warn(f"AnimTicksPerSecond is {file_rate}; "
+                   f"{DEFAULT_TICKS_PER_SECOND} ticks per second used instead")
+        return float(DEFAULT_TICKS_PER_SECOND)
+    return float(file_rate or DEFAULT_TICKS_PER_SECOND)
 
 
 def _frames_by_name(build: ImportBuild) -> dict[str, Frame]:

@@ -55,7 +55,7 @@ def _set_local(build: ImportBuild, ob: bpy.types.Object, blender_matrix: np.ndar
 def build_hierarchy(build: ImportBuild, bone_ids: set[int]) -> None:
     """Create the objects of every frame and top-level mesh (see the module docstring)."""
     for top in build.scene.frames:
-        _visit(build, top, None, None, bone_ids)
+        _visit(build, top, bone_ids)
     for mesh in build.scene.meshes:
         ob = _mesh_object(build, mesh, mesh.name or "Mesh")
         build.mesh_objects.append((mesh, ob, None))
@@ -68,10 +68,23 @@ def _mesh_object(build: ImportBuild, mesh: Mesh, name: str) -> bpy.types.Object:
     return _new_object(build, name, build.mesh_data[id(mesh)])
 
 
-def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bone: bool | None,
-           bone_ids: set[int]) -> None:
-    """Create ``frame``'s object(s); ``anchor`` is the nearest ancestor frame that has an
-    object (or is a bone, when ``anchor_is_bone``), None at the root."""
+def _visit(build: ImportBuild, top: Frame, bone_ids: set[int]) -> None:
+    """Create the objects of ``top`` and its descendants, depth first in file order.
+
+    Each work item carries its ``anchor``: the nearest ancestor frame that has an object (or
+    is a bone, when ``anchor_is_bone``), None at the root. A stack, not recursion: files nest
+    frames thousands deep.
+    """
+    stack: list[tuple[Frame, Frame | None, bool]] = [(top, None, False)]
+    while stack:
+        frame, anchor, anchor_is_bone = stack.pop()
+        child_anchor, child_is_bone = _frame_objects(build, frame, anchor, anchor_is_bone, bone_ids)
+        stack.extend((child, child_anchor, child_is_bone) for child in reversed(frame.children))
+
+
+def _frame_objects(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bone: bool,
+                   bone_ids: set[int]) -> tuple[Frame | None, bool]:
+    """Create ``frame``'s object(s); returns the anchor its children hang on."""
     is_bone = id(frame) in bone_ids
     world = build.file_world_matrix(frame)
     name = frame.name or "Frame"
@@ -83,14 +96,10 @@ def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bon
             _set_local(build, ob, build.blender_matrix(world))
             build.mesh_objects.append((mesh, ob, frame))
             build.pending_bone_parents.append((ob, frame))
-        for child in frame.children:
-            _visit(build, child, frame, True, bone_ids)
-        return
+        return frame, True
 
     if not frame.meshes and not build.options.empties_for_frames:
-        for child in frame.children:
-            _visit(build, child, anchor, anchor_is_bone, bone_ids)
-        return
+        return anchor, anchor_is_bone
 
     data = build.mesh_data[id(frame.meshes[0])] if len(frame.meshes) == 1 else None
     ob = _new_object(build, name, data)
@@ -105,7 +114,7 @@ def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bon
         if build.frame_parent.get(id(frame)) is anchor:
             relative = np.eye(4) if frame.matrix is None else np.asarray(frame.matrix, dtype=np.float64)
         else:  # frames in between were folded away
-            relative = world @ np.linalg.inv(build.file_world_matrix(anchor))
+            relative = world @ _inverse(build, build.file_world_matrix(anchor), anchor)
         _set_local(build, ob, build.blender_matrix(relative))
     if len(frame.meshes) == 1:
         build.mesh_objects.append((frame.meshes[0], ob, frame))
@@ -114,5 +123,14 @@ def _visit(build: ImportBuild, frame: Frame, anchor: Frame | None, anchor_is_bon
             child = _mesh_object(build, mesh, mesh.name or name)
             child.parent = ob
             build.mesh_objects.append((mesh, child, frame))
-    for child in frame.children:
-        _visit(build, child, frame, False, bone_ids)
+    return frame, False
+
+
+def _inverse(build: ImportBuild, matrix: np.ndarray, frame: Frame) -> np.ndarray:
+    """The inverse of a world matrix; a singular one (a zero scale) gets the pseudo-inverse and a warning."""
+    try:
+        return np.linalg.inv(matrix)
+    except np.linalg.LinAlgError:
+        build.warn(f"frame '{frame.name or 'Frame'}' has a singular matrix (zero scale); "
+                   "the frames below it are placed as well as that allows")
+        return np.linalg.pinv(matrix)

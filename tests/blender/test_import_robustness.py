@@ -1,0 +1,81 @@
+"""Odd but valid files import without a traceback: deep nesting, singular matrices, degenerate keys."""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+from test_import_support import import_text, world
+
+TRI = "3; 0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;; 1; 3;0,1,2;;"
+MOVE_X = "1,0,0,0, 0,1,0,0, 0,0,1,0, 1,0,0,1;;"
+
+
+def test_thousands_of_nested_frames(addon, clean_scene, xdir):
+    depth = 1500
+    body = "".join(f"Frame F{i} {{ FrameTransformMatrix {{ {MOVE_X} }}\n" for i in range(depth))
+    body += f"Mesh Tip {{ {TRI} }}\n" + "}\n" * depth
+    result = import_text(addon, xdir, body)
+    assert len(result.objects) == depth
+    deepest = bpy.data.objects[f"F{depth - 1}"]
+    assert deepest.type == "MESH"
+    np.testing.assert_allclose(world(deepest)[:3, 3], [depth, 0, 0], atol=1e-3)
+
+
+def test_zero_scale_frame_above_folded_frames(addon, clean_scene, xdir):
+    # Leaf's parent object is Flat (Mid is folded away), whose world matrix has no inverse.
+    body = f"""
+Frame Flat {{ FrameTransformMatrix {{ 0,0,0,0, 0,0,0,0, 0,0,0,0, 2,0,0,1;; }} Mesh {{ {TRI} }}
+  Frame Mid {{ FrameTransformMatrix {{ {MOVE_X} }}
+    Frame Leaf {{ FrameTransformMatrix {{ {MOVE_X} }} Mesh {{ {TRI} }} }} }} }}
+"""
+    result = import_text(addon, xdir, body, empties_for_frames=False)
+    leaf = bpy.data.objects["Leaf"]
+    assert leaf.parent == bpy.data.objects["Flat"]
+    assert np.isfinite(world(leaf)).all()
+    assert any("'Flat' has a singular matrix" in w for w in result.warnings)
+
+
+def test_zero_rotation_keys_are_no_rotation(addon, clean_scene, xdir):
+    body = f"""
+Frame Bone {{ Mesh {{ {TRI} }} }}
+AnimationSet Spin {{ Animation {{ {{ Bone }}
+  AnimationKey {{ 0; 3; 0;4;1,0,0,0;;, 10;4;0,0,0,0;;, 20;4;0.7071068,0,0.7071068,0;;; }} }} }}
+"""
+    result = import_text(addon, xdir, body)
+    action = bpy.data.objects["Bone"].animation_data.action
+    from importlib import import_module
+
+    compat = import_module(addon.__name__ + ".compat")
+    fcurves, _, _ = compat.action_fcurves(action, bpy.data.objects["Bone"])
+    assert len(fcurves) >= 4
+    for fc in fcurves:
+        values = [k.co[1] for k in fc.keyframe_points]
+        assert np.isfinite(values).all(), fc.data_path
+    assert any("1 rotation keys are zero quaternions" in w for w in result.warnings)
+
+
+def test_non_positive_tick_rate_falls_back(addon, clean_scene, xdir):
+    body = f"""
+AnimTicksPerSecond {{ 0; }}
+Frame Box {{ Mesh {{ {TRI} }} }}
+AnimationSet Move {{ Animation {{ {{ Box }}
+  AnimationKey {{ 2; 2; 0;3;0,0,0;;, 4800;3;1,0,0;;; }} }} }}
+"""
+    result = import_text(addon, xdir, body)
+    fps = bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+    start, end = bpy.data.objects["Box"].animation_data.action.frame_range
+    assert end - start == np.float32(fps)  # 4800 ticks at the 4800-per-second default: one second
+    assert any("AnimTicksPerSecond is 0" in w for w in result.warnings)
+
+
+def test_an_unexpected_error_is_one_line_not_a_traceback(addon, clean_scene, xdir, monkeypatch):
+    import pytest
+    from test_import_support import importer, write_x
+
+    def broken(context, filepath, options):
+        raise ZeroDivisionError("simulated bug")
+
+    monkeypatch.setattr(importer(addon), "import_file", broken)
+    path = write_x(xdir, f"Mesh {{ {TRI} }}")
+    with pytest.raises(RuntimeError, match=r"unexpected ZeroDivisionError: simulated bug \(this is a bug"):
+        bpy.ops.import_scene.directx_x(filepath=str(path))
