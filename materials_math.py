@@ -23,8 +23,9 @@ MAX_POWER = 10000.0
 
 
 def power_to_roughness(power: float) -> float:
-    """Principled roughness for a `.x` specular exponent (negative powers count as 0)."""
-    p = min(max(float(power), 0.0), MAX_POWER)
+    """Principled roughness for a `.x` specular exponent (negative and NaN powers count as 0)."""
+    p = float(power)
+    p = min(max(p, 0.0), MAX_POWER) if p == p else 0.0
     return (2.0 / (p + 2.0)) ** 0.25
 
 
@@ -38,7 +39,7 @@ def roughness_to_power(roughness: float) -> float:
 
 def specular_to_principled(rgb) -> tuple[float, tuple[float, float, float]]:
     """(Specular IOR Level, Specular Tint) for a `.x` specularColor."""
-    c = np.clip(np.asarray(rgb, dtype=np.float64).reshape(3), 0.0, None)
+    c = np.clip(np.nan_to_num(np.asarray(rgb, dtype=np.float64).reshape(3), nan=0.0, posinf=2.0), 0.0, None)
     peak = float(c.max())
     if peak <= 0.0:
         return 0.0, (1.0, 1.0, 1.0)

@@ -158,7 +158,9 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
         try:
             for i, path in enumerate(paths):
                 try:
-                    result = import_file(context, path, options)
+                    # One bar over all files: file i fills the range [i, i + 1].
+                    result = import_file(context, path, options,
+                                         progress=lambda f, i=i: wm.progress_update(i + f))
                 except (XFileError, OSError) as e:
                     errors.append(str(e))
                 except Exception as e:  # a bug of ours: say so in one line, keep the trace in the console

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import bpy
@@ -35,23 +36,34 @@ class ImportResult:
     warnings: list[str] = field(default_factory=list)
 
 
-def import_file(context, filepath: str, options: ImportOptions | None = None) -> ImportResult:
-    """Read ``filepath`` and build its scene in Blender; raises XFileError for a bad file."""
+def import_file(context, filepath: str, options: ImportOptions | None = None,
+                progress: Callable[[float], None] | None = None) -> ImportResult:
+    """Read ``filepath`` and build its scene in Blender; raises XFileError for a bad file.
+
+    ``progress`` (the operator passes one that drives the window manager's bar) gets the
+    fraction done, from 0 to 1.
+    """
     scene = read_file(filepath)
-    return import_scene(context, scene, options or ImportOptions(), filepath=os.fspath(filepath))
+    return import_scene(context, scene, options or ImportOptions(), filepath=os.fspath(filepath),
+                        progress=progress)
 
 
 def import_scene(context, scene: Scene, options: ImportOptions | None = None,
-                 filepath: str = "") -> ImportResult:
+                 filepath: str = "", progress: Callable[[float], None] | None = None) -> ImportResult:
     """Build an already read model in Blender (textures are looked up beside ``filepath``)."""
     options = options or ImportOptions()
     before = _snapshot()
+    frame_range = _frame_range(context)
     build = ImportBuild(context=context, scene=scene, options=options, filepath=filepath)
     for w in scene.warnings:
         build.warn(w)
-    wm = getattr(context, "window_manager", None)
     n_meshes = len(scene.all_meshes())
-    _progress(wm, "begin", 0, n_meshes + 3)
+    steps = n_meshes + 3
+
+    def report(done: int) -> None:
+        if progress is not None:
+            progress(min(done / steps, 1.0))
+
     try:
         plans: list = []
         bone_ids: set[int] = set()
@@ -60,11 +72,11 @@ def import_scene(context, scene: Scene, options: ImportOptions | None = None,
 
             plans = skeleton.plan_skeletons(scene)
             bone_ids = skeleton.bone_frame_ids(plans)
-        mesh.build_meshes(build, progress=lambda i: _progress(wm, "update", i))
+        mesh.build_meshes(build, progress=report)
         hierarchy.build_hierarchy(build, bone_ids)
-        _progress(wm, "update", n_meshes + 1)
+        report(n_meshes + 1)
         materials.build_materials(build)
-        _progress(wm, "update", n_meshes + 2)
+        report(n_meshes + 2)
         if plans:
             from . import armature
 
@@ -79,17 +91,21 @@ def import_scene(context, scene: Scene, options: ImportOptions | None = None,
             view_layer.update()  # world matrices are valid when the caller gets the result
     except BaseException:
         _remove_new(build, before)
+        _restore_frame_range(context, frame_range)
         raise
-    finally:
-        _progress(wm, "end")
+    report(steps)
     return ImportResult(objects=list(build.objects), warnings=list(build.warnings))
 
 
-def _progress(wm, step: str, *args) -> None:
-    # No-ops in background mode; a missing window manager (odd contexts) must not fail an import.
-    fn = getattr(wm, "progress_" + step, None) if wm is not None else None
-    if fn is not None:
-        fn(*args)
+def _frame_range(context) -> tuple[int, int] | None:
+    scene = getattr(context, "scene", None)
+    return (scene.frame_start, scene.frame_end) if scene is not None else None
+
+
+def _restore_frame_range(context, frame_range: tuple[int, int] | None) -> None:
+    """The animation pass sets the scene's frame range; a failed import puts it back."""
+    if frame_range is not None:
+        context.scene.frame_start, context.scene.frame_end = frame_range
 
 
 def _snapshot() -> dict[str, set[int]]:

@@ -87,8 +87,11 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
     if not bmat.node_tree:  # 4.2 starts without nodes; 5.0 already has them (use_nodes is deprecated)
         bmat.use_nodes = True
     w = PrincipledBSDFWrapper(bmat, is_readonly=False)
-    rgba = [float(c) for c in mat.face_color]
+    # NaN float bits in a binary file would poison every node input: read them as 0.
+    rgba = [float(c) for c in np.nan_to_num(np.asarray(mat.face_color, dtype=np.float64), nan=0.0)]
     rgba += [1.0] * (4 - len(rgba))
+    if not np.all(np.isfinite(mat.face_color)):
+        rgba[3] = 1.0
     w.base_color = rgba[:3]
     alpha = min(max(rgba[3], 0.0), 1.0) if rgba[3] == rgba[3] else 1.0  # NaN: opaque
     if alpha == 0.0:
@@ -103,7 +106,7 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
     level, tint = materials_math.specular_to_principled(mat.specular_color)
     w.specular = level
     w.specular_tint = tint
-    emissive = [float(c) for c in mat.emissive_color][:3]
+    emissive = np.nan_to_num(np.asarray(mat.emissive_color, dtype=np.float64), nan=0.0).tolist()[:3]
     w.emission_color = emissive
     w.emission_strength = 0.0 if materials_math.is_black(emissive) else 1.0
 

@@ -337,7 +337,7 @@ Mesh V {{
 
 @pytest.mark.parametrize("n_face_indexes", [1, 3])
 def test_material_indices_per_face(addon, clean_scene, xdir, n_face_indexes):
-    indexes = "0" if n_face_indexes == 1 else "1,0,1"
+    indexes = "1" if n_face_indexes == 1 else "1,0,1"  # a lone 1 must reach every face, not default to 0
     body = f"""
 Material Shared {{ 0.5;0.5;0.5;1.0;; 0.0; 0;0;0;; 0;0;0;; }}
 Mesh M {{
@@ -355,7 +355,7 @@ Mesh M {{
     import_text(addon, xdir, body)
     me = only_mesh()
     assert [m.name for m in me.materials] == ["Shared", "Own"]
-    expected = [0, 0, 0] if n_face_indexes == 1 else [1, 0, 1]
+    expected = [1, 1, 1] if n_face_indexes == 1 else [1, 0, 1]
     assert material_indices(me).tolist() == expected
 
 

@@ -72,10 +72,68 @@ def test_an_unexpected_error_is_one_line_not_a_traceback(addon, clean_scene, xdi
     import pytest
     from test_import_support import importer, write_x
 
-    def broken(context, filepath, options):
+    def broken(context, filepath, options, progress=None):
         raise ZeroDivisionError("simulated bug")
 
     monkeypatch.setattr(importer(addon), "import_file", broken)
     path = write_x(xdir, f"Mesh {{ {TRI} }}")
     with pytest.raises(RuntimeError, match=r"unexpected ZeroDivisionError: simulated bug \(this is a bug"):
         bpy.ops.import_scene.directx_x(filepath=str(path))
+
+
+def test_progress_runs_from_zero_to_one(addon, clean_scene, xdir):
+    from test_import_support import write_x
+
+    body = "".join(f"Frame F{i} {{ Mesh {{ {TRI} }} }}\n" for i in range(5))
+    seen: list[float] = []
+    imp = __import__("importlib").import_module(addon.__name__ + ".importer")
+    imp.import_file(bpy.context, str(write_x(xdir, body)), imp.ImportOptions(), progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) >= 5
+
+
+def test_a_failure_late_in_the_import_restores_the_frame_range(addon, clean_scene, xdir, monkeypatch):
+    import pytest
+    from test_import_support import datablock_names, importer
+
+    body = f"""
+Frame Box {{ Mesh {{ {TRI} }} }}
+AnimationSet Move {{ Animation {{ {{ Box }} AnimationKey {{ 2; 2; 0;3;0,0,0;;, 48000;3;1,0,0;;; }} }} }}
+"""
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 7, 77
+    before = datablock_names()
+    imp = importer(addon)
+
+    def fail(context, objects):
+        raise RuntimeError("late failure")
+
+    monkeypatch.setattr(imp, "_select", fail)
+    with pytest.raises(RuntimeError, match="late failure"):
+        import_text(addon, xdir, body)
+    assert (scene.frame_start, scene.frame_end) == (7, 77)
+    assert datablock_names() == before
+
+
+def test_nan_material_values_in_a_binary_file(addon, clean_scene, xdir):
+    import struct
+
+    from test_import_support import import_x
+
+    xfile = __import__("importlib").import_module(addon.__name__ + ".xfile_core")
+    marker = 0.123456
+    mesh = xfile.Mesh(name="m", positions=np.eye(3), faces=xfile.FaceList.triangles([[0, 1, 2]]))
+    mat = xfile.Material(name="Bad", face_color=np.array([marker, 0.5, 0.5, 1.0]), power=marker,
+                         emissive_color=np.array([marker, 0.0, 0.0]))
+    mesh.material_list = xfile.MaterialList(1, np.array([0]), [mat])
+    data = xfile.write_bytes(xfile.Scene(meshes=[mesh]), "bin", 32)
+    nan = struct.pack("<f", float("nan"))
+    data = data.replace(struct.pack("<f", marker), nan)
+    assert data.count(nan) == 3
+    path = xdir / "nan.x"
+    path.write_bytes(data)
+    import_x(addon, path)
+    tree = bpy.data.materials["Bad"].node_tree
+    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+    values = [bsdf.inputs["Roughness"].default_value, *bsdf.inputs["Base Color"].default_value,
+              *bsdf.inputs["Emission Color"].default_value]
+    assert np.isfinite(values).all()
