@@ -59,14 +59,19 @@ def animated_keys(tree) -> list:
 
 
 def frame_range(obs: list[bpy.types.Object], scene: bpy.types.Scene) -> tuple[int, int]:
-    """Whole frames covering every animated object's action (the scene range without actions)."""
+    """Whole frames covering what plays on the animated objects (the scene range without any):
+    their actions, and the NLA strips that are not muted, where they sit in the scene.
+
+    Muted tracks do not play: the importer stashes every further AnimationSet in one, and
+    counting them stretched the first set to the longest set's length."""
     lo, hi = math.inf, -math.inf
     for ob in obs:
         ad = ob.animation_data
-        actions = [ad.action] if ad.action is not None else []
-        actions += [s.action for t in ad.nla_tracks for s in t.strips if s.action is not None]
-        for act in actions:
-            a, b = act.frame_range
+        spans = [tuple(ad.action.frame_range)] if ad.action is not None else []
+        if ad.use_nla:
+            spans += [(s.frame_start, s.frame_end) for t in ad.nla_tracks if not t.mute
+                      for s in t.strips if not s.mute]
+        for a, b in spans:
             lo, hi = min(lo, a), max(hi, b)
     if lo is math.inf:
         return scene.frame_start, scene.frame_end

@@ -167,6 +167,38 @@ def test_stashed_actions_become_more_animation_sets(addon, clean_scene, xdir):
         np.testing.assert_allclose(got[f]["Walker"], want_walk[f]["Walker"], atol=1e-5)
 
 
+def test_a_longer_muted_set_does_not_stretch_what_plays(addon, clean_scene, xdir):
+    # Walk (frames 1-10) plays; Jump (1-20) waits in a muted track, as the importer stashes
+    # a file's further sets. The first set is Walk's 10 frames, not 20 (Testwuson.X had its
+    # 24-frame set written 88 frames long, holding the last pose).
+    compat = mod(addon, "compat")
+    ob = cube_object("Walker")
+    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
+    key_object(ob, 20, (0, 0, 2), (0, 0, 180))
+    jump = ob.animation_data.action
+    jump.name = "Jump"
+    ob.animation_data.action = None
+    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
+    key_object(ob, 10, (4, 0, 0), (0, 0, 0))
+    walk = ob.animation_data.action
+    walk.name = "Walk"
+    compat.stash_in_nla(ob, jump, jump.slots[0] if compat.HAS_SLOTTED_ACTIONS else None, mute=True)
+    compat.assign_action(ob, walk, walk.slots[0] if compat.HAS_SLOTTED_ACTIONS else None)
+    path = xdir / "sets.x"
+    export(addon, path, format="bin", float_size=64)
+    sets = mod(addon, "xfile_core").read_file(str(path)).animation_sets
+    assert [a.name for a in sets] == ["Walk", "Jump"]
+    assert [k.times.tolist() for k in sets[0].animations[0].keys] == [list(range(1, 11))] * 3
+    assert sets[1].animations[0].keys[0].times.tolist() == list(range(1, 21))
+    # An NLA strip that is not muted does play: its place in the scene counts.
+    ob.animation_data.nla_tracks[0].mute = False
+    ob.animation_data.nla_tracks[0].strips[0].frame_start_ui = 30  # moves the strip to 30-49
+    bpy.context.view_layer.update()
+    export(addon, path, format="bin", float_size=64)
+    first = mod(addon, "xfile_core").read_file(str(path)).animation_sets[0]
+    assert first.animations[0].keys[0].times.tolist() == list(range(1, 50))
+
+
 @pytest.mark.skipif(shutil.which("assimp") is None, reason="assimp CLI not installed")
 def test_assimp_reads_the_animation(addon, clean_scene, xdir):
     arm_ob, _ = rig(pose=False)
