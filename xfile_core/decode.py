@@ -268,7 +268,7 @@ class Decoder:
                 self._check_indices(child, colors.indices, n_vertices, "vertex color", "vertices")
                 mesh.vertex_colors = colors
             elif child.is_a("MeshMaterialList"):
-                mesh.material_list = self.material_list(child, n_faces)
+                mesh.material_list = self.material_list(child, n_faces, obj.name)
             elif child.is_a("XSkinMeshHeader"):
                 mesh.skin_header = SkinHeader(
                     int(member(child, "nMaxSkinWeightsPerVertex")),
@@ -317,7 +317,7 @@ class Decoder:
             bad = int(indices[(indices < 0) | (indices >= limit)][0])
             raise self.error(obj, f"{what} index {bad} is out of range: there are {limit} {of}")
 
-    def material_list(self, obj: DataObject, n_faces: int) -> MaterialList:
+    def material_list(self, obj: DataObject, n_faces: int, mesh_name: str | None = None) -> MaterialList:
         self.current = obj
         mlist = MaterialList(
             int(member(obj, "nMaterials")), np.asarray(member(obj, "faceIndexes"), dtype=np.int64).ravel()
@@ -327,13 +327,15 @@ class Decoder:
                 mlist.materials.append(self.resolve(child, Material, obj))
             elif child.is_a("Material"):
                 mlist.materials.append(self.material(child))
+        label = f"mesh {mesh_name!r}" if mesh_name else "an unnamed mesh"
         if len(mlist.face_indexes) > n_faces:
             self.warn(
-                f"material list {obj.name or ''}: {len(mlist.face_indexes)} face indexes for {n_faces} faces"
+                f"the material list of {label} has {len(mlist.face_indexes)} face indexes for {n_faces} faces"
             )
         if len(mlist.materials) != mlist.n_materials:
             self.warn(
-                f"material list declares {mlist.n_materials} materials and holds {len(mlist.materials)}"
+                f"the material list of {label} declares {mlist.n_materials} materials "
+                f"and holds {len(mlist.materials)}"
             )
         limit = len(mlist.materials) if mlist.materials else mlist.n_materials
         if len(mlist.face_indexes) and limit and mlist.face_indexes.max() >= limit:

@@ -141,3 +141,14 @@ def test_64_bit_text_keeps_doubles():
     assert scene.version == "0302"
     assert scene.meshes[0].positions[0, 0] == pytest.approx(0.123456789012, abs=1e-15)
     assert np.isclose(scene.meshes[0].positions[1, 0], 1.0)
+
+
+def test_material_list_warnings_name_the_mesh():
+    text = HEADER + (
+        b"Mesh Box { 3; 0;0;0;, 1;0;0;, 0;1;0;; 1; 3;0,1,2;;\n"
+        b" MeshMaterialList { 2; 3; 0,0,0;; Material { 1;1;1;1;; 0; 0;0;0;; 0;0;0;; } } }"
+    )
+    assert read_bytes(text).warnings == [
+        "the material list of mesh 'Box' has 3 face indexes for 1 faces",
+        "the material list of mesh 'Box' declares 2 materials and holds 1",
+    ]
