@@ -209,3 +209,28 @@ def test_mirrored_users_of_one_mesh_still_share_it(addon, clean_scene, xdir):
     import_x(addon, out)
     assert bpy.data.objects["A"].data == bpy.data.objects["B"].data
     assert assert_same_orientation(first, orientations(), {}) == 12
+
+
+def test_triangulated_export_under_mirrors_faces_outward(addon, clean_scene, xdir):
+    # The triangulated path reverses Blender's loop triangles instead of the polygons.
+    mirrored_scene()
+    out = xdir / "tris.x"
+    export(addon, out, triangulate=True)
+    agreement = {name: (a, n, m) for name, a, n, m in file_agreement(addon, out)}
+    assert agreement == {"UnderMirror": (12, 12, True), "OwnMirror": (12, 12, True), "Plain": (12, 12, False),
+                         "SharedPlain": (12, 12, False), "SharedMirror": (12, 12, True)}
+    import_x(addon, out)
+    bpy.context.view_layer.update()
+    dg = bpy.context.evaluated_depsgraph_get()
+    for ob in bpy.data.objects:
+        if ob.type != "MESH":
+            continue
+        normals, _ = world_face_normals(ob, dg)
+        me = ob.data
+        centers = np.empty(len(me.polygons) * 3, np.float32)
+        me.polygons.foreach_get("center", centers)
+        mw = np.array(ob.matrix_world)
+        # Cubes around their origin: every face's world normal points away from the centre.
+        outward = centers.reshape(-1, 3) @ mw[:3, :3].T
+        assert len(normals) == 12
+        assert (np.einsum("ij,ij->i", normals, outward) > 0).all(), ob.name
