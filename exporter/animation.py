@@ -140,7 +140,7 @@ def plan_sets(obs: list[bpy.types.Object]) -> list[SetPlan]:
     where an action animates one ID, actions named ``<set>|<object>`` join set ``<set>``)."""
     ordered = sorted(obs, key=lambda o: o.name)
     active = next((o.animation_data.action for o in ordered if o.animation_data.action is not None), None)
-    plans = [SetPlan(active.name if active else "Animation")]
+    plans = [SetPlan(set_name(active) if active else "Animation")]
     stashed: dict[str, SetPlan] = {}
     for ob in ordered:
         ad = ob.animation_data
@@ -149,12 +149,18 @@ def plan_sets(obs: list[bpy.types.Object]) -> list[SetPlan]:
                 act = strip.action
                 if act is None or act == ad.action:
                     continue
-                name = act.name if compat.HAS_SLOTTED_ACTIONS else act.name.split("|")[0]
+                name = set_name(act)
                 if name == plans[0].name:
                     continue
                 plan = stashed.setdefault(name, SetPlan(name, {}))
                 plan.entries.setdefault(ob.as_pointer(), (act, getattr(strip, "action_slot", None)))
     return plans + list(stashed.values())
+
+
+def set_name(action: bpy.types.Action) -> str:
+    """The AnimationSet an action belongs to: its name, without the importer's ``|<object>``
+    suffix in 4.2 (where one action animates one ID, so a set is one action per object)."""
+    return action.name if compat.HAS_SLOTTED_ACTIONS else action.name.split("|")[0]
 
 
 class _Playing:

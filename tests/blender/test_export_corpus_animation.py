@@ -14,14 +14,16 @@ resampled and the range's end is rounded up to a whole frame (where the last key
 from __future__ import annotations
 
 import json
+import re
 
 import bpy
 import numpy as np
 import pytest
-from test_export_common import export
+from test_export_common import export, mod
 from test_export_corpus import CORPUS, import_x, renames
 
 ORACLE = CORPUS / "assimp-oracle.json"
+VALID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 ANIMATED = sorted(e["path"] for e in json.loads(ORACLE.read_text())["files"]
                   if (e.get("counts") or {}).get("animations")) if ORACLE.is_file() else []
 
@@ -69,6 +71,14 @@ def test_corpus_animation_round_trip(addon, clean_scene, tmp_path, rel):
     first = shown(frames)
     out = tmp_path / "again.x"
     result = export(addon, out, format="bin", float_size=64)
+    # Every AnimationSet again, in order, under its own name (where it has a valid one: unnamed
+    # sets come back named after their action, "Anim-1" as "Anim_1").
+    xfile = mod(addon, "xfile_core")
+    want = [a.name for a in xfile.read_file(str(CORPUS / rel)).animation_sets]
+    got = [a.name for a in xfile.read_file(str(out)).animation_sets]
+    assert len(got) == len(want)
+    assert [g for g, w in zip(got, want, strict=True) if w and VALID.match(w)] == \
+        [w for w in want if w and VALID.match(w)]
     import_x(addon, out)
     again = playing_frames()
     # The same range, up to the end rounded up to a whole frame.
