@@ -10,8 +10,10 @@
   another drive stays absolute. With ``copy_images`` the image is copied beside the `.x` file
   and the bare file name is written.
 - An image whose file is missing keeps the importer's original TextureFilename string
-  (custom property ``x_texture_filename``) when there is one, else its expected path; a
-  warning names it either way.
+  (custom property ``x_texture_filename``; its colour or sphere-map part) when there is
+  one, else its expected path; a warning names it either way.
+- An MMD sphere map (the importer's unconnected Image Texture node ``x_sphere_map``) is
+  written after a ``*``: ``color.bmp*shine.sph``, or alone when there is no colour texture.
 
 What the importer keeps in custom properties goes back into the file:
 - ``x_alpha``: the file's faceColor alpha where the importer drew alpha 0 as opaque; it is
@@ -103,11 +105,22 @@ class MaterialTable:
         out.emissive_color = np.array(list(w.emission_color)[:3], dtype=np.float64) * w.emission_strength
         tex = w.base_color_texture
         image = tex.image if tex is not None and tex.node_image is not None else None
+        kept_color, kept_sphere = _split_kept(mat.get("x_texture_filename"))
+        color = None
         if image is not None and not _from_effect(mat, out.effect, image):
-            out.texture_filename = self._texture_name(mat, image)
+            color = self._texture_name(mat, image, kept_color)
+        # An MMD sphere map (the importer's unconnected node) goes back after a '*'.
+        node = mat.node_tree.nodes.get(SPHERE_NODE)
+        sphere = None
+        if node is not None and getattr(node, "image", None) is not None:
+            sphere = self._texture_name(mat, node.image, kept_sphere)
+        if color or sphere:
+            out.texture_filename = "*".join(n for n in (color, sphere) if n)
         return out
 
-    def _texture_name(self, mat: bpy.types.Material, image: bpy.types.Image) -> str | None:
+    def _texture_name(self, mat: bpy.types.Material, image: bpy.types.Image,
+                      original: str | None = None) -> str | None:
+        """The name to write for ``image``; ``original`` is the file's own for it, if kept."""
         raw = image.filepath_raw or image.filepath
         packed = image.packed_file is not None
         if not raw and not packed:
@@ -119,9 +132,8 @@ class MaterialTable:
             path = os.path.join(self.x_dir, _image_file_name(image))
         exists = os.path.isfile(path)
         if not exists and not packed:
-            original = mat.get("x_texture_filename")
             self.warn(f"material '{mat.name}': image file '{path}' is missing; its name is written anyway")
-            if isinstance(original, str) and original:
+            if original:
                 return original
             return self._relative(path)
         if self.copy_images:
@@ -148,6 +160,25 @@ class MaterialTable:
         except ValueError:  # another drive on Windows
             rel = path
         return rel.replace("\\", "/")
+
+
+SPHERE_NODE = "x_sphere_map"  # the importer's node name (importer/materials.py)
+_SPHERE_EXTENSIONS = (".sph", ".spa")
+
+
+def _split_kept(raw) -> tuple[str | None, str | None]:
+    """(colour part, sphere-map part) of the importer's kept TextureFilename string, as it splits it."""
+    if not isinstance(raw, str) or not raw:
+        return None, None
+    color = sphere = None
+    for part in (p.strip() for p in raw.split("*")):
+        if not part:
+            continue
+        if part.lower().endswith(_SPHERE_EXTENSIONS):
+            sphere = sphere or part
+        else:
+            color = color or part
+    return color, sphere
 
 
 def file_alpha(mat: bpy.types.Material, alpha: float) -> float:

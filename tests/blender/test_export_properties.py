@@ -206,3 +206,21 @@ def uv_values(me: bpy.types.Mesh, name: str) -> np.ndarray:
     out = np.empty(len(me.loops) * 2, np.float32)
     me.uv_layers[name].data.foreach_get("uv", out)
     return out.reshape(-1, 2)
+
+
+def test_mmd_sphere_maps_are_written_back_after_a_star(addon, clean_scene, xdir):
+    from test_import_materials import material
+
+    write_bmp(xdir / "face.bmp")
+    write_bmp(xdir / "shine.sph")
+    body = mesh_with_materials(material("Face", "face.bmp*shine.sph"), material("Shine", "shine.sph"),
+                               material("Gone", "gone.bmp*gone.spa"))
+    # Three materials on one triangle: MeshMaterialList with one index keeps them all listed.
+    _, model = round_trip(addon, xdir, body)
+    (mesh,) = model.all_meshes()
+    names = {m.name: m.texture_filename for m in mesh.material_list.materials}
+    # Found images: relative names; missing ones: the file's own strings, each part in place.
+    assert names == {"Face": "face.bmp*shine.sph", "Shine": "shine.sph", "Gone": "gone.bmp*gone.spa"}
+    reimport(addon, xdir)
+    sphere = bpy.data.materials["Face"].node_tree.nodes["x_sphere_map"]
+    assert bpy.path.basename(sphere.image.filepath) == "shine.sph"
