@@ -38,7 +38,7 @@ from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from .. import materials_math
 from ..xfile_core.model import EffectInstance, EffectParam, Material
-from .names import NameTable
+from .names import NameTable, full_name
 
 
 @dataclass
@@ -87,9 +87,7 @@ class MaterialTable:
         return out
 
     def _convert(self, mat: bpy.types.Material) -> Material:
-        full = mat.get("x_name")
-        full = full if isinstance(full, str) else mat.name
-        out = Material(name=self.names.name_for(mat.as_pointer(), full))
+        out = Material(name=self.names.name_for(mat.as_pointer(), full_name(mat)))
         out.effect = effect_instance(mat)
         w = PrincipledBSDFWrapper(mat, is_readonly=True) if mat.node_tree else None
         if w is None or w.node_principled_bsdf is None:

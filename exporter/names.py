@@ -19,6 +19,22 @@ def make_safe(name: str) -> str:
     return safe
 
 
+_NUMBERED = re.compile(r"\.\d{3,}\Z")
+
+
+def full_name(id_block) -> str:
+    """The name to write for a datablock: the importer's ``x_name`` (the whole name from the
+    file, which Blender cut at 63 bytes) while the datablock still has the cut name, else its
+    name (the user renamed it since)."""
+    name = id_block.name
+    kept = id_block.get("x_name")
+    if not isinstance(kept, str) or not kept:
+        return name
+    # Blender may also have numbered the cut name (".001") to keep it unique.
+    stem = _NUMBERED.sub("", name)
+    return kept if stem and kept.startswith(stem) else name
+
+
 class NameTable:
     """Gives each Blender name of one kind (frames, meshes, materials) a unique valid identifier."""
 

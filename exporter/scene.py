@@ -38,7 +38,7 @@ from . import armature
 from . import mesh as mesh_mod
 from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
 from .materials import MaterialTable
-from .names import NameTable
+from .names import NameTable, full_name
 from .options import ExportOptions
 
 
@@ -171,7 +171,7 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         local = poser.local(key)
         if isinstance(key, tuple) and not is_bone(key):  # an object shown by a collection instance
             _, ob = tree.instances[key]
-            frame = Frame(name=build.frame_names.name_for(key, ob.get("x_name", ob.name), quiet=True),
+            frame = Frame(name=build.frame_names.name_for(key, full_name(ob), quiet=True),
                           matrix=build.file_matrix(local))
             add_mesh(frame, ob, poser.world(key), skinned=False)
         elif is_bone(key):
@@ -182,7 +182,7 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
                 add_mesh(frame, twin, poser.world(key))
         else:
             ob = tree.obs[key]
-            frame = Frame(name=build.frame_names.name_for(key, ob.get("x_name", ob.name)),
+            frame = Frame(name=build.frame_names.name_for(key, full_name(ob)),
                           matrix=build.file_matrix(local))
             add_mesh(frame, ob, poser.world(key))
         frames[key] = frame
@@ -238,7 +238,7 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
             return shared
         return _copy(build, shared, key)
     # x_name: the full name of a datablock whose name Blender cut at 63 bytes on import.
-    name_src = ob.data.get("x_name", ob.data.name) if ob.data is not None else ob.name
+    name_src = full_name(ob.data) if ob.data is not None else ob.name
     if ob.type == "MESH" and not evaluated:
         me = ob.data
         mesh = _convert(build, me, key, name_src, slots, ob.name, mirrored)

@@ -127,6 +127,20 @@ def test_names_longer_than_63_bytes_are_written_in_full(addon, clean_scene, xdir
     assert ob["x_name"] == frame
     assert ob.data["x_name"] == mesh
     assert ob.data.materials[0]["x_name"] == material
+    # Renamed by the user since: the new name wins over the kept one.
+    ob.name, ob.data.name, ob.data.materials[0].name = "Hero", "HeroMesh", "HeroSkin"
+    export(addon, xdir / "renamed.x")
+    (f,) = reread(addon, xdir / "renamed.x").frames
+    assert (f.name, f.meshes[0].name, f.meshes[0].material_list.materials[0].name) == \
+        ("Hero", "HeroMesh", "HeroSkin")
+
+
+def test_two_long_names_cut_alike_stay_distinct(addon, clean_scene, xdir):
+    # Blender numbers the second cut name ("....001"); both full names are written.
+    a, b = "Part_" + "x" * 60 + "_A", "Part_" + "x" * 60 + "_B"
+    body = "".join(f"Frame {n} {{ Mesh {{ 3; 0;0;0;, 0;1;0;, 1;0;0;; 1; 3;0,1,2;; }} }}" for n in (a, b))
+    _, model = round_trip(addon, xdir, body)
+    assert sorted(f.name for f in model.frames) == [a, b]
 
 
 def words(rows) -> str:
