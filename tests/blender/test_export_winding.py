@@ -29,6 +29,7 @@ SDK = "directx-sdk-legacy-samples"
 # cube has normals that disagree with its winding in 8 of its 12 faces already in the file.
 MIRRORED = [
     f"{SDK}/Media/Dwarf/Dwarf.x",
+    f"{SDK}/Media/Dwarf/DwarfWithEffectInstance.x",
     f"{SDK}/Media/misc/shapes1.x",
     f"{SDK}/Direct3D/AntiAlias/Media/quadlow.x",
     f"{SDK}/Media/PRT Demo/wall_with_pillars.x",
@@ -36,6 +37,39 @@ MIRRORED = [
 # The skinned cube: its file normals are no reference, but the round trip must still keep
 # every face's orientation.
 SKINNED_MIRRORED = "assimp/test/models/X/test_cube_text.x"
+
+
+def frame_worlds(model) -> dict[int, np.ndarray]:
+    """id(frame) -> its world matrix in file space (row vectors: World = Local · ParentWorld)."""
+    out: dict[int, np.ndarray] = {}
+    for frame, parent in model.all_frames():  # parents come before their children
+        local = np.eye(4) if frame.matrix is None else np.asarray(frame.matrix, dtype=np.float64)
+        out[id(frame)] = local if parent is None else local @ out[id(parent)]
+    return out
+
+
+def mirrored_corpus_files(addon) -> list[str]:
+    """Corpus files with a mesh in a frame whose world matrix mirrors, found with xfile_core."""
+    xfile = mod(addon, "xfile_core")
+    found = []
+    for path in sorted(CORPUS.rglob("*")):
+        if not path.is_file() or path.suffix.lower() != ".x":
+            continue
+        try:
+            model = xfile.read_file(str(path))
+        except xfile.XFileError:
+            continue
+        worlds = frame_worlds(model)
+        if any(f.meshes and np.linalg.det(worlds[id(f)][:3, :3]) < 0 for f, _ in model.all_frames()):
+            found.append(str(path.relative_to(CORPUS)))
+    return found
+
+
+@pytest.mark.slow
+def test_the_lists_hold_every_mirrored_corpus_file(addon):
+    cubes = [f"assimp/test/models/X/test_cube_{k}.x" for k in ("binary", "compressed", "text")]
+    assert sorted(mirrored_corpus_files(addon)) == sorted([*MIRRORED, *cubes])
+    assert SKINNED_MIRRORED in cubes  # the other two are the same cube in other encodings
 
 
 def world_face_normals(ob: bpy.types.Object, dg) -> tuple[np.ndarray, np.ndarray]:
@@ -73,19 +107,11 @@ def file_agreement(addon, path) -> list[tuple[str, int, int, bool]]:
     """Per mesh of a written file: (name, faces whose world-space geometric normal agrees
     with the mean of their MeshNormals, faces where both are defined, frame world mirrors)."""
     model = mod(addon, "xfile_core").read_file(str(path))
-    parents = {id(f): p for f, p in model.all_frames()}
-
-    def world(frame) -> np.ndarray:
-        m = np.eye(4)
-        while frame is not None:
-            m = m @ (np.eye(4) if frame.matrix is None else np.asarray(frame.matrix, dtype=np.float64))
-            frame = parents[id(frame)]
-        return m
-
+    worlds = frame_worlds(model)
     out = []
     for frame, _ in model.all_frames():
         for mesh in frame.meshes:
-            w3 = world(frame)[:3, :3]
+            w3 = worlds[id(frame)][:3, :3]
             pos = np.asarray(mesh.positions, dtype=np.float64) @ w3
             sizes = np.asarray(mesh.faces.sizes, dtype=np.int64)
             idx = np.asarray(mesh.faces.indices, dtype=np.int64)
