@@ -15,7 +15,7 @@ The rule (the exporter reads it back the same way):
   ``matrix_basis`` and no parent; the armature pass parents them and keeps that world.
 - ``{Name}`` instancing: every object showing one model Mesh shares one mesh datablock.
 
-Object names are the frame names, exact up to Blender's 63 bytes (then cut with a
+Object names are the frame names, exact up to Blender's limit (63 bytes before 5.0, 255 after; then cut with a
 warning and the full name kept in the custom property ``x_name``); unnamed frames are
 called "Frame", unnamed top-level meshes "Mesh" (Blender adds .001 to repeats).
 """

@@ -22,7 +22,8 @@ Mapping (inverse functions for the exporter in ``materials_math``):
   TextureFilename takes the first ``Texture…@Name`` string parameter (the DXSAS convention
   of the SDK samples) as its texture.
 
-A name longer than Blender's 63 bytes is cut, the full one kept in ``x_name`` for the exporter.
+A name longer than Blender holds (names.MAX_NAME_BYTES) is cut, the full one kept in
+``x_name`` for the exporter.
 
 One model Material (a top-level Material referenced by ``{Name}`` from several lists, or
 the same list instanced) gives one Blender material, shared by every mesh slot using it.

@@ -1,14 +1,19 @@
-"""Blender's 63-byte name limit, applied once with one warning per shortened name."""
+"""Blender's name limit, applied once with one warning per shortened name.
+
+Datablock names hold 63 UTF-8 bytes up to Blender 4.x and 255 from 5.0 on.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-MAX_NAME_BYTES = 63
+import bpy
+
+MAX_NAME_BYTES = 255 if bpy.app.version >= (5, 0, 0) else 63
 
 
 def fit(name: str, warn: Callable[[str], None]) -> str:
-    """``name`` cut to Blender's 63 UTF-8 bytes (never inside a character), warning when cut."""
+    """``name`` cut to Blender's limit in UTF-8 bytes (never inside a character), warning when cut."""
     raw = name.encode("utf-8")
     if len(raw) <= MAX_NAME_BYTES:
         return name

@@ -4,7 +4,7 @@
 - ``x_effect`` / ``x_effect_params``: the Material's EffectInstance, every parameter with
   its kind, name and value (a DWORD above 2^31 - 1 too), and no TextureFilename added for
   the texture the importer took from the effect;
-- ``x_name``: frame, mesh and material names longer than Blender's 63 bytes, in full;
+- ``x_name``: frame, mesh and material names longer than Blender holds (63/255 bytes), in full;
 - ``TEXCOORD<n>`` UV layers and point attributes from DeclData / FVFData: DeclData again,
   with the same usage indices and the same values.
 
@@ -109,10 +109,11 @@ def test_effect_with_its_own_texture_filename_keeps_both(addon, clean_scene, xdi
     assert mat.effect.filename == "textbump.fx" and len(mat.effect.params) == 6
 
 
-def test_names_longer_than_63_bytes_are_written_in_full(addon, clean_scene, xdir):
-    frame = "Frame_" + "f" * 70
-    mesh = "Mesh_" + "m" * 70
-    material = "Material_" + "a" * 70
+def test_names_longer_than_blender_holds_are_written_in_full(addon, clean_scene, xdir):
+    # Longer than Blender's limit in every version (63 bytes before 5.0, 255 from 5.0).
+    frame = "Frame_" + "f" * 300
+    mesh = "Mesh_" + "m" * 300
+    material = "Material_" + "a" * 300
     body = (f"Frame {frame} {{ Mesh {mesh} {{ 3; 0;0;0;, 0;1;0;, 1;0;0;; 1; 3;0,1,2;; "
             f"MeshMaterialList {{ 1; 1; 0;; Material {material} {{ 1;1;1;1;; 0; 0;0;0;; 0;0;0;; }} }} }} }}")
     result, model = round_trip(addon, xdir, body)
@@ -123,7 +124,8 @@ def test_names_longer_than_63_bytes_are_written_in_full(addon, clean_scene, xdir
     # No "not a valid identifier / already used" warnings: the names are the file's own.
     assert not [w for w in result.warnings if "written as" in w]
     reimport(addon, xdir)
-    ob = bpy.data.objects[frame[:63]]
+    limit = __import__("importlib").import_module(addon.__name__ + ".importer.names").MAX_NAME_BYTES
+    ob = bpy.data.objects[frame[:limit]]
     assert ob["x_name"] == frame
     assert ob.data["x_name"] == mesh
     assert ob.data.materials[0]["x_name"] == material
@@ -137,7 +139,7 @@ def test_names_longer_than_63_bytes_are_written_in_full(addon, clean_scene, xdir
 
 def test_two_long_names_cut_alike_stay_distinct(addon, clean_scene, xdir):
     # Blender numbers the second cut name ("....001"); both full names are written.
-    a, b = "Part_" + "x" * 60 + "_A", "Part_" + "x" * 60 + "_B"
+    a, b = "Part_" + "x" * 300 + "_A", "Part_" + "x" * 300 + "_B"
     body = "".join(f"Frame {n} {{ Mesh {{ 3; 0;0;0;, 0;1;0;, 1;0;0;; 1; 3;0,1,2;; }} }}" for n in (a, b))
     _, model = round_trip(addon, xdir, body)
     assert sorted(f.name for f in model.frames) == [a, b]

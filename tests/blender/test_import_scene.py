@@ -119,14 +119,30 @@ Mesh {{ {TRI} }}
     assert inner.parent.name in ("Frame", "Frame.001")
 
 
-def test_names_longer_than_63_bytes_are_cut_with_a_warning(addon, clean_scene, xdir):
-    long_name = "Frame_" + "x" * 70
+def name_limit(addon) -> int:
+    """Blender's name limit in bytes: 63 before 5.0, 255 from 5.0 on."""
+    import importlib
+
+    limit = importlib.import_module(addon.__name__ + ".importer.names").MAX_NAME_BYTES
+    assert limit == (255 if bpy.app.version >= (5, 0, 0) else 63)
+    return limit
+
+
+def test_names_longer_than_blender_holds_are_cut_with_a_warning(addon, clean_scene, xdir):
+    limit = name_limit(addon)
+    long_name = "Frame_" + "x" * 300
     result = import_text(addon, xdir, f"Frame {long_name} {{ Mesh {{ {TRI} }} }}")
     ob = result.objects[0]
-    assert ob.name == long_name[:63]
+    assert ob.name == long_name[:limit]
     assert ob["x_name"] == long_name
     assert [w for w in result.warnings if "longer than" in w] == [
-        f"name '{long_name}' is longer than Blender's 63 bytes; shortened to '{long_name[:63]}'"]
+        f"name '{long_name}' is longer than Blender's {limit} bytes; shortened to '{long_name[:limit]}'"]
+
+
+def test_a_100_byte_name_is_cut_only_where_blender_must(addon, clean_scene, xdir):
+    name = "Part_" + "y" * 95
+    result = import_text(addon, xdir, f"Frame {name} {{ Mesh {{ {TRI} }} }}")
+    assert result.objects[0].name == name[:name_limit(addon)]
 
 
 def test_names_are_exact(addon, clean_scene, xdir):
