@@ -148,7 +148,8 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     def bone_frame_name(arm_ob: bpy.types.Object, name: str) -> str:
         return build.frame_names.name_for(armature.bone_key(arm_ob, name), name)
 
-    def add_mesh(frame: Frame, ob: bpy.types.Object, world: np.ndarray, skinned: bool = True) -> None:
+    def add_mesh(frame: Frame, ob: bpy.types.Object, world: np.ndarray, parent_world: np.ndarray,
+                 skinned: bool = True) -> None:
         if ob.type not in GEOMETRY_TYPES:
             return
         arm_ob = armature.skinning_armature(ob, set(tree.obs)) if tree.skin and skinned else None
@@ -156,47 +157,46 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         if arm_ob is not None:
             skin = (arm_ob, arm_ob.evaluated_get(dg), world, lambda name, a=arm_ob: bone_frame_name(a, name),
                     lambda name, a=arm_ob: poser.world(armature.bone_key(a, name)))
-        # file_world[-1] is the parent frame's world: the frame's own is Local · ParentWorld.
-        mirrored = bool(np.linalg.det((frame.matrix @ file_world[-1])[:3, :3]) < 0)
+        # parent_world is the parent frame's file-space world: the frame's own is Local · ParentWorld,
+        # exactly what the importer computes from the written matrices.
+        mirrored = bool(np.linalg.det((frame.matrix @ parent_world)[:3, :3]) < 0)
         mesh = object_mesh(build, ob, ob.evaluated_get(dg), dg, skin, mirrored)
         if mesh is not None:
             frame.meshes.append(mesh)
 
-    # The file-space world (row vectors, World = Local · ParentWorld) of the frames being
-    # made, outermost first: exactly what the importer computes from the written matrices.
-    file_world = [np.eye(4)]
-
-    def make(key) -> Frame:
+    def make(key, parent_world: np.ndarray) -> Frame:
         nonlocal count
         local = poser.local(key)
         if isinstance(key, tuple) and not is_bone(key):  # an object shown by a collection instance
             _, ob = tree.instances[key]
             frame = Frame(name=build.frame_names.name_for(key, full_name(ob), quiet=True),
                           matrix=build.file_matrix(local))
-            add_mesh(frame, ob, poser.world(key), skinned=False)
+            add_mesh(frame, ob, poser.world(key), parent_world, skinned=False)
         elif is_bone(key):
             arm_ob = tree.obs[key[1]]
             frame = Frame(name=bone_frame_name(arm_ob, key[2]), matrix=build.file_matrix(local))
             twin = tree.merged.get(key)
             if twin is not None:
-                add_mesh(frame, twin, poser.world(key))
+                add_mesh(frame, twin, poser.world(key), parent_world)
         else:
             ob = tree.obs[key]
             frame = Frame(name=build.frame_names.name_for(key, full_name(ob)),
                           matrix=build.file_matrix(local))
-            add_mesh(frame, ob, poser.world(key))
+            add_mesh(frame, ob, poser.world(key), parent_world)
         frames[key] = frame
         build.stats.frames += 1
         count += 1
         build.progress(count)
-        file_world.append(frame.matrix @ file_world[-1])
-        for _, child in tree.children.get(key, []):
-            frame.children.append(make(child))
-        file_world.pop()
         return frame
 
-    for _, key in tree.children.get(None, []):
-        scene.frames.append(make(key))
+    # Depth first in file order through a stack, not recursion: hierarchies nest thousands deep.
+    stack = [(key, None, np.eye(4)) for _, key in reversed(tree.children.get(None, []))]
+    while stack:
+        key, parent, parent_world = stack.pop()
+        frame = make(key, parent_world)
+        (parent.children if parent is not None else scene.frames).append(frame)
+        world = frame.matrix @ parent_world
+        stack.extend((child, frame, world) for _, child in reversed(tree.children.get(key, [])))
     if build.options.export_animation:
         from . import animation
 
