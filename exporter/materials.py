@@ -236,18 +236,33 @@ def _image_file_name(image: bpy.types.Image) -> str:
 
 
 def copy_images(copies: dict[str, ImageCopy], warn: Callable[[str], None]) -> None:
-    """Copy (or unpack) every image beside the `.x` file; failures are warnings, not errors."""
-    import shutil
+    """Copy (or unpack) every image beside the `.x` file; failures are warnings, not errors.
+
+    A file already there with the same bytes is left alone; one with other bytes is replaced
+    (the `.x` file names it) atomically, with a warning naming it.
+    """
+    import filecmp
+
+    from ..xfile_core.errors import XFileError
+    from ..xfile_core.writer import write_atomically
 
     for copy in copies.values():
         src, dst = (os.path.normcase(os.path.abspath(p)) for p in (copy.source, copy.target))
         if copy.packed is None and src == dst:
             continue  # the image already sits beside the .x file
         try:
-            if copy.packed is not None:
-                with open(copy.target, "wb") as fh:
-                    fh.write(copy.packed)
-            else:
-                shutil.copyfile(copy.source, copy.target)
-        except OSError as exc:
+            if os.path.exists(copy.target):
+                same = (_file_bytes(copy.target) == copy.packed if copy.packed is not None
+                        else filecmp.cmp(copy.source, copy.target, shallow=False))
+                if same:
+                    continue
+                warn(f"replaced the existing '{copy.target}' with the image '{copy.source}'")
+            data = copy.packed if copy.packed is not None else _file_bytes(copy.source)
+            write_atomically(copy.target, [data])
+        except (OSError, XFileError) as exc:
             warn(f"could not copy image '{copy.source}' to '{copy.target}': {exc}")
+
+
+def _file_bytes(path: str) -> bytes:
+    with open(path, "rb") as fh:
+        return fh.read()

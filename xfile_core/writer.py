@@ -33,7 +33,7 @@ from .templates import (
 from .text_format import format_table
 from .tree import DataObject, Document, Reference, Rows
 
-__all__ = ["FORMATS", "write_bytes", "write_file", "write_tree", "write_tree_bytes"]
+__all__ = ["FORMATS", "write_atomically", "write_bytes", "write_file", "write_tree", "write_tree_bytes"]
 
 _NAME_OK = re.compile(r"[A-Za-z_][A-Za-z0-9_\-.]*\Z")
 _MAX_INDENT = 16
@@ -509,14 +509,14 @@ def write_bytes(scene: Scene, format: str = "txt", float_size: int = 32) -> byte
 
 def write_tree(path: str | os.PathLike, doc: Document, format: str = "txt", float_size: int = 32) -> None:
     """Write a tree to ``path`` atomically."""
-    _atomic_write(path, _encode_chunks(doc, format, float_size))
+    write_atomically(path, _encode_chunks(doc, format, float_size))
 
 
 def write_file(path: str | os.PathLike, scene: Scene, format: str = "txt", float_size: int = 32) -> None:
     """Write a scene to ``path`` atomically: an existing file is replaced only by a complete one."""
     from .encode import encode_scene
 
-    _atomic_write(path, _encode_chunks(encode_scene(scene), format, float_size))
+    write_atomically(path, _encode_chunks(encode_scene(scene), format, float_size))
 
 
 def _file_mode(path: str) -> int:
@@ -529,7 +529,8 @@ def _file_mode(path: str) -> int:
         return 0o666 & ~umask
 
 
-def _atomic_write(path: str | os.PathLike, chunks: list[bytes]) -> None:
+def write_atomically(path: str | os.PathLike, chunks: list[bytes]) -> None:
+    """Write ``chunks`` to ``path`` through a temporary file in the same folder and a rename."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):

@@ -248,3 +248,25 @@ def test_packed_image_without_a_file(addon, clean_scene, xdir):
     (m,) = read(addon, out / "b.x").all_meshes()
     assert m.material_list.materials[0].texture_filename == "paint.png"
     assert (out / "paint.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_copy_images_keeps_an_identical_file_and_warns_before_replacing_another(addon, clean_scene, xdir):
+    from test_export_roundtrip import make_image
+
+    (xdir / "src").mkdir()
+    red = make_image(xdir / "src" / "skin.png", (1.0, 0.0, 0.0, 1.0))
+    ob = cube_object("Box")
+    ob.data.materials.append(principled("Red", image=red))
+    out = xdir / "out"
+    out.mkdir()
+    assert export(addon, out / "a.x", copy_images=True).warnings == []
+    first = (out / "skin.png").stat()
+    assert export(addon, out / "a.x", copy_images=True).warnings == []  # same bytes: left alone
+    assert (out / "skin.png").stat().st_mtime_ns == first.st_mtime_ns
+    (out / "skin.png").write_bytes(b"someone else's texture")
+    result = export(addon, out / "a.x", copy_images=True)
+    assert result.warnings == [f"replaced the existing '{out / 'skin.png'}' with the image "
+                               f"'{xdir / 'src' / 'skin.png'}'"]
+    assert (out / "skin.png").read_bytes() == (xdir / "src" / "skin.png").read_bytes()
+    assert sorted(os.listdir(out)) == ["a.x", "skin.png"]  # no temporary file left behind
+    assert oct((out / "skin.png").stat().st_mode & 0o777) != oct(0o600)
