@@ -63,11 +63,51 @@ def _field_width(values: np.ndarray, negative: np.ndarray) -> int:
     return int((_count_digits(values) + negative).max()) if len(values) else 1
 
 
+_SMALL = 1_000_000  # values below this come from precomputed 8-byte strings
+_small_tables: dict[str, np.ndarray] = {}
+
+
+def _small_table(kind: str) -> np.ndarray:
+    """8-character strings of 0..999999 as uint64 words: "signed" holds the right-aligned
+    values followed by their negatives ('-' before the first digit), "zeros" zero-padded ones.
+    Built once, on first use (about 0.1 s), then every value is one table lookup."""
+    if kind not in _small_tables:
+        values = np.arange(_SMALL, dtype=np.int64)
+        digits = np.empty((_SMALL, 8), dtype=np.uint8)
+        _zero_padded(values, 8, digits)
+        if kind == "zeros":
+            _small_tables[kind] = digits.view("<u8").ravel()
+        else:
+            negative = digits.copy()
+            _right_aligned(values, 8, digits, None)
+            _right_aligned(values, 8, negative, np.ones(_SMALL, dtype=bool))
+            _small_tables[kind] = np.concatenate([digits.view("<u8").ravel(), negative.view("<u8").ravel()])
+    return _small_tables[kind]
+
+
+def _signed_width(magnitude: np.ndarray, negative: np.ndarray) -> int:
+    """Columns for the widest of the values (digits, plus '-' for negative ones)."""
+    width = 1
+    if (~negative).any():
+        width = len(str(int(magnitude[~negative].max())))
+    if negative.any():
+        width = max(width, len(str(int(magnitude[negative].max()))) + 1)
+    return width
+
+
+def _small_signed(magnitude: np.ndarray, negative: np.ndarray, width: int) -> np.ndarray:
+    """(n, width) right-aligned fields of magnitudes below _SMALL, by table lookup."""
+    words = _small_table("signed")[magnitude + negative * _SMALL]
+    return words.view(np.uint8).reshape(len(magnitude), 8)[:, 8 - width :]
+
+
 def _int_field(column: np.ndarray) -> np.ndarray:
     v = np.asarray(column)
     v = v.astype(np.int64) if v.dtype.kind in "iu" else np.rint(v).astype(np.int64)
     neg = v < 0
     mag = np.abs(v)
+    if len(mag) and mag.max() < _SMALL:
+        return _small_signed(mag, neg, _signed_width(mag, neg))
     width = _field_width(mag, neg)
     out = np.empty((len(v), width), dtype=np.uint8)
     _right_aligned(mag, width, out, neg)
@@ -83,6 +123,17 @@ def _float_field(column: np.ndarray, decimals: int) -> np.ndarray | None:
     q = scaled.astype(np.int64)
     int_part, frac = np.divmod(q, scale)
     neg = (x < 0) & (q > 0)
+    if decimals <= 8 and len(q) and int_part.max() < _SMALL:
+        int_width = _signed_width(int_part, neg)
+        out = np.empty((len(x), int_width + 1 + decimals), dtype=np.uint8)
+        out[:, :int_width] = _small_signed(int_part, neg, int_width)
+        out[:, int_width] = 46  # '.'
+        fractions = _small_table("zeros")[frac] if decimals <= 6 else None
+        if fractions is not None:
+            out[:, int_width + 1 :] = fractions.view(np.uint8).reshape(len(x), 8)[:, 8 - decimals :]
+        else:
+            _zero_padded(frac, decimals, out[:, int_width + 1 :])
+        return out
     int_width = _field_width(int_part, neg)
     out = np.empty((len(x), int_width + 1 + decimals), dtype=np.uint8)
     _right_aligned(int_part, int_width, out[:, :int_width], neg)

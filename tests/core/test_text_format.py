@@ -56,3 +56,30 @@ def test_floats_round_to_the_requested_decimals(table, decimals):
 
 def test_too_large_values_fall_back():
     assert format_table(np.array([[1e300]]), "%.6f;", ",", "") is None
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    hnp.arrays(
+        np.int64, st.tuples(st.integers(1, 30), st.integers(1, 4)), elements=st.integers(-999_999, 999_999)
+    )
+)
+def test_small_integers_use_the_table_and_stay_exact(table):
+    fmt = ";".join(["%d"] * table.shape[1]) + ";"
+    words = format_table(table, fmt, ",\n", ";").replace(";", " ").replace(",", " ").split()
+    assert [int(w) for w in words] == table.ravel().tolist()
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    hnp.arrays(
+        np.float64,
+        st.tuples(st.integers(1, 30), st.integers(1, 3)),
+        elements=st.floats(-999_999, 999_999, allow_nan=False),
+    )
+)
+def test_small_floats_use_the_table_and_match_percent_format(table):
+    fmt = ";".join(["%.6f"] * table.shape[1]) + ";"
+    text = format_table(table, fmt, ",", "")
+    reference = np.array([float(f"{v:.6f}") for v in table.ravel()])
+    np.testing.assert_allclose(parse(text), reference, rtol=0, atol=1.01e-6)
