@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING
 import bpy
 import numpy as np
 
-from .. import compat
+from .. import anim_math, compat
+from ..anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
 from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
 
 if TYPE_CHECKING:
@@ -38,34 +39,7 @@ if TYPE_CHECKING:
 DEFAULT_TICKS_PER_SECOND = 4800  # the DirectX SDK convention when AnimTicksPerSecond is absent
 
 
-# --- bpy-free math ---------------------------------------------------------------------------
-# Small matrices are inverted here with cross products: numpy's LAPACK inverse costs 0.1-0.3 ms
-# per 4x4 call on a busy machine (thread start-up), which added 0.6 s to a 64-bone import.
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # np.cross costs ~50 us of Python per call on small arrays; this is plain array arithmetic.
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
-
-
-def det3(a: np.ndarray) -> np.ndarray:
-    """Determinants of (..., 3, 3) matrices."""
-    return np.einsum("...i,...i->...", a[..., 0, :], _cross(a[..., 1, :], a[..., 2, :]))
-
-
-def affine_inverse(m: np.ndarray) -> np.ndarray:
-    """Inverse of affine column-vector 4x4 matrices (..., 4, 4) whose last row is 0, 0, 0, 1."""
-    a = m[..., :3, :3]
-    r0, r1, r2 = a[..., 0, :], a[..., 1, :], a[..., 2, :]
-    adj = np.stack([_cross(r1, r2), _cross(r2, r0), _cross(r0, r1)], axis=-1)
-    inv_a = adj / det3(a)[..., None, None]
-    out = np.zeros(m.shape)
-    out[..., :3, :3] = inv_a
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", inv_a, m[..., :3, 3])
-    out[..., 3, 3] = 1.0
-    return out
+# --- bpy-free math (the shared part is anim_math) -------------------------------------------
 
 
 class Converter:
@@ -82,66 +56,6 @@ class Converter:
         return self.c4 @ np.swapaxes(m, -1, -2) @ self.c4_inv
 
 
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Hamilton column-vector rotation matrices of unit quaternions (n, 4) as (w, x, y, z)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    m = np.empty((len(q), 3, 3))
-    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    m[:, 0, 1] = 2 * (x * y - w * z)
-    m[:, 0, 2] = 2 * (x * z + w * y)
-    m[:, 1, 0] = 2 * (x * y + w * z)
-    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    m[:, 1, 2] = 2 * (y * z - w * x)
-    m[:, 2, 0] = 2 * (x * z - w * y)
-    m[:, 2, 1] = 2 * (y * z + w * x)
-    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return m
-
-
-def matrix_to_quat(m: np.ndarray) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) of rotation matrices (n, 3, 3), column-vector convention."""
-    n = len(m)
-    q = np.empty((n, 4))
-    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
-    diag = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
-    case = np.where(tr > diag.max(axis=1), 3, diag.argmax(axis=1))
-    # w largest
-    s = case == 3
-    if s.any():
-        r = np.sqrt(np.maximum(1.0 + tr[s], 1e-300)) * 2
-        q[s, 0] = 0.25 * r
-        q[s, 1] = (m[s, 2, 1] - m[s, 1, 2]) / r
-        q[s, 2] = (m[s, 0, 2] - m[s, 2, 0]) / r
-        q[s, 3] = (m[s, 1, 0] - m[s, 0, 1]) / r
-    for axis in range(3):
-        s = case == axis
-        if not s.any():
-            continue
-        i, j, k = axis, (axis + 1) % 3, (axis + 2) % 3
-        r = np.sqrt(np.maximum(1.0 + m[s, i, i] - m[s, j, j] - m[s, k, k], 1e-300)) * 2
-        q[s, 0] = (m[s, k, j] - m[s, j, k]) / r
-        q[s, 1 + i] = 0.25 * r
-        q[s, 1 + j] = (m[s, j, i] + m[s, i, j]) / r
-        q[s, 1 + k] = (m[s, k, i] + m[s, i, k]) / r
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
-def make_continuous(q: np.ndarray, starts: np.ndarray | None = None) -> np.ndarray:
-    """Flip quaternion signs so consecutive keys never take the long way round.
-
-    ``starts`` marks where independent tracks begin in a stacked array (no comparison there).
-    """
-    if len(q) < 2:
-        return q
-    step = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0)
-    if starts is not None:
-        step[np.asarray(starts)[np.asarray(starts) > 0] - 1] = 1.0
-    flips = np.concatenate([[1.0], np.cumprod(step)])
-    return q * flips[:, None]
-
-
 def _interval(key_times: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Index of the key at or before each time, and the 0..1 fraction to the next (clamped)."""
     i = np.clip(np.searchsorted(key_times, times, side="right") - 1, 0, len(key_times) - 1)
@@ -149,32 +63,6 @@ def _interval(key_times: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.
     span = key_times[j] - key_times[i]
     f = np.where(span > 0, (times - key_times[i]) / np.where(span > 0, span, 1), 0.0)
     return i, np.clip(f, 0.0, 1.0)
-
-
-def _slerp(a: np.ndarray, b: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Shortest-arc spherical interpolation of unit quaternions (..., 4) by fractions f (...)."""
-    d = np.einsum("...i,...i->...", a, b)
-    b = np.where((d < 0)[..., None], -b, b)
-    theta = np.arccos(np.clip(np.abs(d), -1, 1))
-    small = theta < 1e-6
-    st = np.where(small, 1.0, np.sin(theta))
-    wa = np.where(small, 1 - f, np.sin((1 - f) * theta) / st)
-    wb = np.where(small, f, np.sin(f * theta) / st)
-    out = a * wa[..., None] + b * wb[..., None]
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
-
-
-def decompose_rows(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Row-vector 4x4s (n, 4, 4) as scales (n, 3), quaternions (n, 4), translations (n, 3): S · R · T."""
-    m = np.asarray(m, dtype=np.float64)
-    a = m[:, :3, :3]
-    s = np.linalg.norm(a, axis=2)
-    s = np.where(s > 0, s, 1.0)
-    r = a / s[:, :, None]
-    neg = det3(r) < 0
-    s[neg] *= -1
-    r[neg] *= -1
-    return s, matrix_to_quat(r), m[:, 3, :3].copy()
 
 
 def _key_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], list[str]]:
@@ -228,7 +116,7 @@ def _interp(key_times: np.ndarray, values: np.ndarray, times: np.ndarray, rotati
     j = np.minimum(i + 1, len(key_times) - 1)
     a, b = values[:, i], values[:, j]
     if rotation:
-        return _slerp(a, b, np.broadcast_to(f, a.shape[:-1]))
+        return anim_math.slerp(a, b, np.broadcast_to(f, a.shape[:-1]))
     return a * (1 - f)[None, :, None] + b * f[None, :, None]
 
 
@@ -287,14 +175,8 @@ def sample_local(anim: Animation, rest: np.ndarray | None,
 
 def split_basis(m: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Blender column-vector matrices (n, 4, 4) = T · R · S as location, quaternion, scale."""
-    loc = m[:, :3, 3].copy()
-    a = m[:, :3, :3]
-    scale = np.linalg.norm(a, axis=1)  # column norms
-    scale = np.where(scale > 0, scale, 1.0)
-    neg = det3(a) < 0
-    scale[neg] *= -1
-    rot = a / scale[:, None, :]
-    return loc, make_continuous(matrix_to_quat(rot), starts), scale
+    loc, quat, scale = anim_math.split_columns(m)
+    return loc, make_continuous(quat, starts), scale
 
 
 # --- Blender ---------------------------------------------------------------------------------
