@@ -146,3 +146,18 @@ def stash_in_nla(idb: bpy.types.ID, action: bpy.types.Action, slot=None, mute: b
     if slot is not None and hasattr(strip, "action_slot"):
         strip.action_slot = slot
     track.mute = mute
+
+
+def slot_fcurves(action: bpy.types.Action, slot=None) -> list:
+    """The F-curves ``action`` plays through ``slot`` (4.4+; ignored in 4.2), read only."""
+    if not HAS_SLOTTED_ACTIONS:
+        return list(action.fcurves)
+    if slot is None:
+        return []  # an action with no slot assigned animates nothing
+    out = []
+    for layer in action.layers:
+        for strip in layer.strips:
+            bag = strip.channelbag(slot)
+            if bag is not None:
+                out.extend(bag.fcurves)
+    return out

@@ -1,11 +1,15 @@
 """Animation -> one AnimationSet with rotation, scale and position keys per animated frame.
 
-What is exported is what plays: the scene is sampled at every whole frame of the
-animated objects' action ranges (``scene.frame_set``, then the current frame is put
-back), so actions, NLA, constraints and drivers all count. Each sample is the frame's
-local matrix in file space, split into the importer's ``Local = S · R · T`` (row
-vectors): scale from the row lengths, R as the stored (w, x, y, z) whose Hamilton matrix
-is the normalized block as written (FORMAT.md §6), T from row 3.
+What is exported is what plays, at every whole frame of the animated objects' action
+ranges: the transform F-curves are evaluated and composed as Blender does
+(fcurve_pose.py), with no depsgraph evaluation per frame -- ``scene.frame_set`` deformed
+every skinned mesh at every frame (30 s for a 1M-triangle, 500-frame rig). Objects the
+F-curves do not give (drivers, constraints, playing NLA strips...) are sampled with
+``frame_set`` as before, and the first and last frames are checked against the evaluated
+scene; the current frame is put back. Each sample is the frame's local matrix in file
+space, split into the importer's ``Local = S · R · T`` (row vectors, anim_math): scale
+from the row lengths, R as the stored (w, x, y, z) whose Hamilton matrix is the
+normalized block as written (FORMAT.md §6), T from row 3.
 
 Animated frames: objects with animation data (an action or NLA tracks), and every bone
 of an armature that has them. Time: AnimTicksPerSecond is the scene's frame rate when it
@@ -24,7 +28,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from .. import compat
+from .. import anim_math, compat
 from ..xfile_core.model import (
     KEY_POSITION,
     KEY_ROTATION,
@@ -35,6 +39,7 @@ from ..xfile_core.model import (
     Frame,
     Scene,
 )
+from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, is_bone
 from .names import NameTable
 
@@ -79,51 +84,10 @@ def frame_range(obs: list[bpy.types.Object], scene: bpy.types.Scene) -> tuple[in
 
 
 def matrices_to_srt(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(quaternions w,x,y,z, scales, positions) of (n, 4, 4) row-vector file matrices S · R · T."""
-    block = m[:, :3, :3]
-    scale = np.linalg.norm(block, axis=2)
-    rot = block / np.where(scale > 0, scale, 1.0)[:, :, None]
-    mirror = np.linalg.det(rot) < 0  # a mirror goes into the scale, R stays a rotation
-    scale[mirror, 0] *= -1
-    rot[mirror, 0] *= -1
-    return rotation_to_quaternion(rot), scale, m[:, 3, :3].copy()
-
-
-def rotation_to_quaternion(r: np.ndarray) -> np.ndarray:
-    """(w, x, y, z) whose Hamilton (column-vector) matrix is each (3, 3) of ``r``; sign-continuous."""
-    n = len(r)
-    q = np.empty((n, 4))
-    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
-    # Shepperd's method: pick the largest of w, x, y, z to divide by, per matrix.
-    cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
-    which = np.argmax(cand, axis=1)
-    for k in range(4):
-        sel = which == k
-        if not sel.any():
-            continue
-        a = r[sel]
-        if k == 0:
-            s = np.sqrt(1.0 + tr[sel]) * 2.0
-            q[sel] = np.stack([0.25 * s, (a[:, 2, 1] - a[:, 1, 2]) / s, (a[:, 0, 2] - a[:, 2, 0]) / s,
-                               (a[:, 1, 0] - a[:, 0, 1]) / s], axis=1)
-        elif k == 1:
-            s = np.sqrt(1.0 + a[:, 0, 0] - a[:, 1, 1] - a[:, 2, 2]) * 2.0
-            q[sel] = np.stack([(a[:, 2, 1] - a[:, 1, 2]) / s, 0.25 * s, (a[:, 0, 1] + a[:, 1, 0]) / s,
-                               (a[:, 0, 2] + a[:, 2, 0]) / s], axis=1)
-        elif k == 2:
-            s = np.sqrt(1.0 + a[:, 1, 1] - a[:, 0, 0] - a[:, 2, 2]) * 2.0
-            q[sel] = np.stack([(a[:, 0, 2] - a[:, 2, 0]) / s, (a[:, 0, 1] + a[:, 1, 0]) / s, 0.25 * s,
-                               (a[:, 1, 2] + a[:, 2, 1]) / s], axis=1)
-        else:
-            s = np.sqrt(1.0 + a[:, 2, 2] - a[:, 0, 0] - a[:, 1, 1]) * 2.0
-            q[sel] = np.stack([(a[:, 1, 0] - a[:, 0, 1]) / s, (a[:, 0, 2] + a[:, 2, 0]) / s,
-                               (a[:, 1, 2] + a[:, 2, 1]) / s, 0.25 * s], axis=1)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    # The same rotation either sign: keep neighbours on the same side so slerp takes the short way.
-    if n > 1:
-        flip = np.cumsum(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0) % 2 == 1
-        q[1:][flip] *= -1
-    return q
+    """(quaternions w,x,y,z, scales, positions) of (n, 4, 4) row-vector file matrices S · R · T;
+    the quaternions sign-continuous (neighbours on the same side, so slerp takes the short way)."""
+    scale, q, pos = anim_math.decompose_rows(m)
+    return anim_math.make_continuous(q), scale, pos
 
 
 @dataclass
@@ -193,6 +157,62 @@ def _set_range(plan: SetPlan, obs: list[bpy.types.Object], scene) -> tuple[int, 
     return math.floor(lo), math.ceil(hi)
 
 
+def _file_matrices(build, local: np.ndarray) -> np.ndarray:
+    """``build.file_matrix`` of (n, 4, 4) Blender local matrices at once."""
+    m = np.array(local, dtype=np.float64)
+    m[:, :3, 3] *= build.scale
+    c4 = np.eye(4)
+    c4[:3, :3] = build.conv
+    return np.swapaxes(np.linalg.inv(c4) @ m @ c4, 1, 2)
+
+
+# Frame matrices from F-curves and from the evaluated scene agree to float32 rounding.
+_CHECK_RTOL, _CHECK_ATOL = 1e-4, 1e-4
+
+
+def _sample(build, scene, tree, dg, corrections, set_keys: list, owner, sampled: np.ndarray) -> dict:
+    """File matrices (n, 4, 4) of every key at the sampled frames of what plays now.
+
+    From the F-curves where they give the matrices (fcurve_pose.py: no depsgraph evaluation
+    per frame, so a skinned mesh is not deformed 500 times); checked against the evaluated
+    scene at the first and last frame (where extrapolation would show). The objects they do
+    not give (drivers, constraints, playing NLA strips...) or that disagree are sampled with
+    ``frame_set`` at every frame, as the whole scene used to be."""
+    context = build.context
+    fposer = FCurvePoser(tree, dg, corrections, sampled)
+    mats: dict = {}
+    slow: set[int] = set()
+    for k in set_keys:
+        local = fposer.local(k)
+        if local is None:
+            slow.add(owner(k).as_pointer())
+        else:
+            mats[k] = _file_matrices(build, local)
+    checked: dict = {}
+    for i in sorted({0, len(sampled) - 1}):
+        scene.frame_set(int(sampled[i]))
+        poser = FramePoser(tree, context.evaluated_depsgraph_get(), corrections)
+        for k in set_keys:
+            m = build.file_matrix(poser.local(k))
+            checked[(k, i)] = m
+            if k in mats and not np.allclose(mats[k][i], m, rtol=_CHECK_RTOL, atol=_CHECK_ATOL):
+                slow.add(owner(k).as_pointer())
+    slow_keys = [k for k in set_keys if owner(k).as_pointer() in slow]
+    for k in slow_keys:
+        mats[k] = np.empty((len(sampled), 4, 4))
+    if slow_keys:
+        for i, f in enumerate(sampled):
+            if (slow_keys[0], i) in checked:
+                for k in slow_keys:
+                    mats[k][i] = checked[(k, i)]
+                continue
+            scene.frame_set(int(f))
+            poser = FramePoser(tree, context.evaluated_depsgraph_get(), corrections)
+            for k in slow_keys:
+                mats[k][i] = build.file_matrix(poser.local(k))
+    return mats
+
+
 def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
                   corrections: dict[object, np.ndarray]) -> None:
     """Sample what plays, and every stashed action, into ``model.animation_sets``."""
@@ -212,19 +232,15 @@ def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
     tps = round(fps) if abs(fps - round(fps)) < 1e-9 else FALLBACK_TICKS_PER_SECOND
     names = NameTable("animation", build.warn)
     before, sub = scene.frame_current, scene.frame_subframe
+    dg = context.evaluated_depsgraph_get()
     try:
         for plan in plan_sets(obs):
             set_keys = keys if plan.entries is None else [k for k in keys
                                                           if owner(k).as_pointer() in plan.entries]
             first, last = _set_range(plan, obs, scene)
             sampled = np.arange(first, last + 1)
-            mats = {k: np.empty((len(sampled), 4, 4)) for k in set_keys}
             with _Playing(by_ptr, plan.entries):
-                for i, f in enumerate(sampled):
-                    scene.frame_set(int(f))
-                    poser = FramePoser(tree, context.evaluated_depsgraph_get(), corrections)
-                    for k in set_keys:
-                        mats[k][i] = build.file_matrix(poser.local(k))
+                mats = _sample(build, scene, tree, dg, corrections, set_keys, owner, sampled)
             ticks = np.round(sampled * (tps / fps)).astype(np.int64)
             aset = AnimationSet(name=names.name_for(plan.name, plan.name))
             for k in set_keys:

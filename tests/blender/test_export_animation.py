@@ -213,3 +213,134 @@ def test_assimp_reads_the_animation(addon, clean_scene, xdir):
     counts = dict(line.split(":", 1) for line in out.stdout.splitlines()
                   if line.startswith(("Animations:", "Animation Channels:", "Bones:")))
     assert {k: int(v) for k, v in counts.items()} == {"Animations": 1, "Animation Channels": 2, "Bones": 2}
+
+
+# --- F-curve sampling (exporter/fcurve_pose.py) against frame_set sampling --------------------
+
+
+def _model_keys(addon, path) -> dict:
+    """{(set, target, key type): (times, values)} of an exported file."""
+    model = mod(addon, "xfile_core").read_file(str(path))
+    return {(s.name, a.target, k.key_type): (np.asarray(k.times), np.asarray(k.values))
+            for s in model.animation_sets for a in s.animations for k in a.keys}
+
+
+def _export_both_ways(addon, monkeypatch, xdir, name: str) -> tuple[dict, dict, int]:
+    """Keys exported as shipped and with every node forced through frame_set, and how many
+    frame changes the shipped export made."""
+    changes = []
+
+    def count(scene, *args):
+        changes.append(scene.frame_current)
+
+    bpy.app.handlers.frame_change_pre.append(count)
+    try:
+        export(addon, xdir / f"{name}.x", format="bin", float_size=64)
+    finally:
+        bpy.app.handlers.frame_change_pre.remove(count)
+    fast = _model_keys(addon, xdir / f"{name}.x")
+    monkeypatch.setattr(mod(addon, "exporter.fcurve_pose").FCurvePoser, "local", lambda self, key: None)
+    export(addon, xdir / f"{name}_slow.x", format="bin", float_size=64)
+    monkeypatch.undo()
+    return fast, _model_keys(addon, xdir / f"{name}_slow.x"), len(changes)
+
+
+def _assert_same_keys(fast: dict, slow: dict) -> None:
+    assert sorted(fast) == sorted(slow)
+    for k in slow:
+        np.testing.assert_array_equal(fast[k][0], slow[k][0], err_msg=str(k))
+        np.testing.assert_allclose(fast[k][1], slow[k][1], atol=2e-6, err_msg=str(k))
+
+
+def _chain_rig() -> bpy.types.Object:
+    """Three bones: Root (quaternion), Mid (ZXY Euler, bent), Hand (axis-angle, connected)."""
+    arm = bpy.data.armatures.new("Chain")
+    arm_ob = link(bpy.data.objects.new("Chain", arm))
+    bpy.context.view_layer.objects.active = arm_ob
+    bpy.ops.object.mode_set(mode="EDIT")
+    root = arm.edit_bones.new("Root")
+    root.head, root.tail = (0, 0, 0), (0, 0, 1)
+    mid = arm.edit_bones.new("Mid")
+    mid.head, mid.tail, mid.roll = (0, 0.2, 1.2), (0.5, 0.5, 2.0), 0.4
+    mid.parent = root
+    hand = arm.edit_bones.new("Hand")
+    hand.head, hand.tail = mid.tail, (1.0, 0.5, 2.5)
+    hand.parent, hand.use_connect = mid, True
+    bpy.ops.object.mode_set(mode="OBJECT")
+    pb = arm_ob.pose.bones
+    pb["Root"].rotation_mode = "QUATERNION"
+    pb["Mid"].rotation_mode = "ZXY"
+    pb["Hand"].rotation_mode = "AXIS_ANGLE"
+    for f, a in ((1, 0.0), (7, 0.8), (13, -0.5)):
+        pb["Root"].rotation_quaternion = (np.cos(a / 2), np.sin(a / 2) * 0.6, 0.0, np.sin(a / 2) * 0.8)
+        pb["Root"].scale = (1.0 + 0.2 * a, 1.0, 1.0 - 0.1 * a)
+        pb["Mid"].rotation_euler = (a, 0.5 * a, -a)
+        pb["Mid"].location = (0.1 * a, 0.0, 0.3 * a)
+        pb["Hand"].rotation_axis_angle = (a * 2, 1.0, 1.0, 0.0)
+        pb["Hand"].location = (0.0, 1.0, 0.0)  # connected: Blender ignores it
+        for b, paths in (("Root", ("rotation_quaternion", "scale")), ("Mid", ("rotation_euler", "location")),
+                         ("Hand", ("rotation_axis_angle", "location"))):
+            for p in paths:
+                pb[b].keyframe_insert(p, frame=f)
+        arm_ob.location = (a, 0.0, 0.5)
+        arm_ob.keyframe_insert("location", frame=f)  # the armature moves too
+    return arm_ob
+
+
+def test_fcurve_sampling_matches_frame_set_sampling(addon, clean_scene, xdir, monkeypatch):
+    _chain_rig()
+    spinner = link(bpy.data.objects.new("Spinner", None))
+    spinner.delta_rotation_euler = (0.0, 0.0, 0.3)
+    spinner.delta_scale = (1.0, 2.0, 1.0)
+    key_object(spinner, 1, (0, 0, 0), (0, 0, 0))
+    key_object(spinner, 13, (2, 0, 1), (0, 0, 90), (1.5, 1.0, 1.0))
+    spinner.location = (3.0, 1.0, 0.0)
+    bpy.context.view_layer.update()
+    box = cube_object("Box")
+    box.parent = spinner
+    box.matrix_parent_inverse = np.linalg.inv(np.array(spinner.matrix_world)).T.tolist()
+    box.rotation_mode = "QUATERNION"
+    for f, q in ((1, (1, 0, 0, 0)), (9, (0.0, 0.0, 1.0, 0.0))):  # a half turn: long way avoided
+        box.rotation_quaternion = q
+        box.location = (f * 0.1, 0.0, 0.0)
+        box.keyframe_insert("rotation_quaternion", frame=f)
+        box.keyframe_insert("location", frame=f)
+    bpy.context.scene.frame_set(5)
+
+    fast, slow, changes = _export_both_ways(addon, monkeypatch, xdir, "fcurves")
+    # 13 frames sampled: only the first and last are evaluated (the check), and the user's back.
+    assert changes <= 3
+    assert bpy.context.scene.frame_current == 5
+    targets = sorted({t for _, t, _ in fast})
+    assert targets == ["Box", "Hand", "Mid", "Root", "Spinner"]
+    assert {s for s, _, _ in fast} == {"BoxAction"}  # what plays: one set, named by the first object
+    assert fast[("BoxAction", "Root", 0)][0].tolist() == list(range(1, 14))
+    _assert_same_keys(fast, slow)
+
+
+def test_constraints_and_drivers_are_sampled_per_frame(addon, clean_scene, xdir, monkeypatch):
+    target = cube_object("Target")
+    key_object(target, 1, (0, 0, 0), (0, 0, 0))
+    key_object(target, 10, (0, 0, 0), (0, 0, 90))
+    follower = cube_object("Follower")
+    key_object(follower, 1, (1, 0, 0), (0, 0, 0))
+    key_object(follower, 10, (1, 3, 0), (0, 0, 0))
+    con = follower.constraints.new("COPY_ROTATION")
+    con.target = target
+    driven = cube_object("Driven")
+    fc = driven.driver_add("location", 0)
+    fc.driver.type = "SCRIPTED"
+    fc.driver.expression = "frame * 0.5"
+    bpy.context.scene.frame_set(1)
+
+    fast, slow, changes = _export_both_ways(addon, monkeypatch, xdir, "constraints")
+    assert changes >= 10  # the F-curves do not give these: every frame is evaluated
+    _assert_same_keys(fast, slow)
+    # What plays, not what the F-curves say: the target's turn, the driver's value.
+    set_name = next(s for s, t, _ in fast if t == "Follower")
+    times, q = fast[(set_name, "Follower", 0)]
+    # The target's 90-degree turn about Blender's Z (the file's Y): |q| = (cos 45, 0, sin 45, 0).
+    np.testing.assert_allclose(np.abs(q[times.tolist().index(10)]), [np.sqrt(0.5), 0, np.sqrt(0.5), 0],
+                               atol=1e-5)
+    times, t = fast[(set_name, "Driven", 2)]
+    np.testing.assert_allclose(t[:, 0], times * 0.5, atol=1e-6)
