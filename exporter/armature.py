@@ -16,9 +16,15 @@ Mirrors ``importer/armature.py``:
   ``Offset · FrameWorld`` (row vectors) reproduces the deformation Blender shows (with
   FrameWorld = Arm · Pose it is ``file(Rest⁻¹ · Arm⁻¹ · Obj)``, the inverse bind).
 
-Vertex-group weights have no bulk accessor in bpy 4.2/5.0 (they are not attributes), so
-:func:`vertex_weights` is the one place that walks ``vertices[i].groups`` in Python
-(blender-notes §4/§7 measured it: ~0.2 s for 200k vertices).
+Vertex-group weights have no bulk accessor in bpy 4.2/5.0: they are not attributes,
+``foreach_get`` cannot reach them, and bmesh's deform layer is per vertex too. So
+:func:`vertex_weights` is one Python pass over the vertices, the floor without a bulk API.
+Measured on the 1M-triangle rig (501,501 vertices x 4 weights), seconds on 5.0.1 / 4.2.23
+(shared 2-core machine, best of 2): the ``v.groups`` double loop 1.03 / 0.71 (with
+``enumerate`` and bound appends; 1.09 / 0.77 with ``v.index``); bmesh ``from_mesh`` then
+``dict(v[deform_layer])`` per vertex 0.84 / 0.82 -- it loads all 1M faces too and doubles
+the mesh in memory, for at most 0.2 s on 5.0 and nothing on 4.2, so it is not used.
+Without faces (1M vertices x 4) bmesh won more: 1.07 vs 2.31 s on 5.0.1, 1.18 vs 1.72 s on 4.2.23.
 """
 
 from __future__ import annotations
@@ -63,12 +69,16 @@ def skinning_armature(ob: bpy.types.Object, exported: set[int]) -> bpy.types.Obj
 
 def vertex_weights(ob: bpy.types.Object, me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(vertex, group index, weight) of every deform weight of ``me`` (see the module docstring)."""
-    verts, groups, weights = [], [], []
-    for v in me.vertices:
-        for g in v.groups:
-            verts.append(v.index)
-            groups.append(g.group)
-            weights.append(g.weight)
+    verts: list[int] = []
+    groups: list[int] = []
+    weights: list[float] = []
+    add_v, add_g, add_w = verts.append, groups.append, weights.append
+    if ob.vertex_groups:
+        for i, v in enumerate(me.vertices):
+            for g in v.groups:
+                add_v(i)
+                add_g(g.group)
+                add_w(g.weight)
     return (np.array(verts, dtype=np.int64), np.array(groups, dtype=np.int64),
             np.array(weights, dtype=np.float64))
 

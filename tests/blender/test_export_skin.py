@@ -185,3 +185,18 @@ def test_legacy_armature_parenting_is_skinned_too(addon, clean_scene, xdir):
     mod(addon, "importer").import_file(bpy.context, str(xdir / "posed.x"))
     bpy.context.view_layer.update()
     np.testing.assert_allclose(deformed_world(bpy.data.objects["Arm"]), before, atol=1e-5)
+
+
+def test_vertex_weights_lists_every_weight_once(addon, clean_scene):
+    box = cube_object("Weights", size=1.0)
+    a = box.vertex_groups.new(name="A")
+    b = box.vertex_groups.new(name="B")
+    a.add([0, 1, 2], 0.5, "REPLACE")
+    b.add([2, 5], 0.25, "REPLACE")
+    b.add([7], 1.0, "REPLACE")
+    v, g, w = mod(addon, "exporter.armature").vertex_weights(box, box.data)
+    got = sorted(zip(v.tolist(), g.tolist(), w.tolist(), strict=True))
+    assert got == [(0, 0, 0.5), (1, 0, 0.5), (2, 0, 0.5), (2, 1, 0.25), (5, 1, 0.25), (7, 1, 1.0)]
+    assert v.dtype == np.int64 and g.dtype == np.int64 and w.dtype == np.float64
+    bare = cube_object("Bare", size=1.0)
+    assert [len(x) for x in mod(addon, "exporter.armature").vertex_weights(bare, bare.data)] == [0, 0, 0]
