@@ -193,7 +193,7 @@ class _Track:
 
 def converter_for(build: ImportBuild) -> Converter:
     """The file-to-Blender matrix conversion of this import (axes and global scale)."""
-    return Converter(build.conv_scaled if hasattr(build, "conv_scaled") else build.conv)
+    return Converter(build.conv_scaled)
 
 
 def _tick_rate(build: ImportBuild) -> float:
@@ -257,10 +257,10 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
     frames_by_name = _frames_by_name(build)
     cv = converter_for(build)
     bones: dict[int, tuple] = {}
-    for res in getattr(build, "armatures", []):
+    for res in build.armatures:
         for fid, name in res.bone_names.items():
             bones[fid] = (res, name)
-    skinned_obs = {id(ob) for res in getattr(build, "armatures", []) for ob in res.skinned_objects}
+    skinned_obs = {id(ob) for res in build.armatures for ob in res.skinned_objects}
     object_factor: dict[int, np.ndarray] = {}
 
     actions: list[bpy.types.Action] = []

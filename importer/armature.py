@@ -31,6 +31,7 @@ import numpy as np
 from mathutils import Matrix
 
 from .animation import affine_inverse, converter_for
+from .names import BONE_NAME_BYTES, cut
 from .skeleton import SkeletonPlan, bone_rests, skin_header_warnings
 
 if TYPE_CHECKING:
@@ -129,7 +130,7 @@ def fill_with_bmesh(me: bpy.types.Mesh, groups: list[tuple[int, np.ndarray, np.n
 def _add_vertex_groups(build: ImportBuild, ob: bpy.types.Object, mesh: Mesh,
                        names: dict[str, str], label: str) -> None:
     """One vertex group per SkinWeights, named like its bone, filled with the file's weights."""
-    vmap = build.vertex_maps.get(id(mesh)) if hasattr(build, "vertex_maps") else None
+    vmap = build.vertex_maps.get(id(mesh))
     groups: list[tuple[int, np.ndarray, np.ndarray]] = []
     for bone, idx, w in _valid_weights(build, mesh, label):
         name = names.get(bone, bone)
@@ -203,7 +204,7 @@ def _warn_missing(build: ImportBuild, name: str) -> None:
 
 
 def _unique_names(plan: SkeletonPlan) -> list[str]:
-    return [(f.name or "Bone")[:63] for f in plan.bones]
+    return [cut(f.name or "Bone", BONE_NAME_BYTES) for f in plan.bones]
 
 
 class _EditModeGuard:
@@ -265,8 +266,7 @@ def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
     arm = build.track(bpy.data.armatures.new(plan.name))
     arm_ob = build.track(bpy.data.objects.new(plan.name, arm))
     build.collection.objects.link(arm_ob)
-    if hasattr(build, "objects"):
-        build.objects.append(arm_ob)
+    build.objects.append(arm_ob)
     parent_ob = build.frame_objects.get(id(plan.root_parent)) if plan.root_parent is not None else None
     if parent_ob is not None:
         arm_ob.parent = parent_ob
@@ -345,7 +345,7 @@ def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
     # Skinned meshes whose frame hangs below a bone already follow the armature (D3DX ignores a
     # skinned mesh's frame), so they are not parented to that bone as well.
     skinned = {id(ob) for r in results for ob in r.skinned_objects}
-    pending = [(ob, fr) for ob, fr in getattr(build, "pending_bone_parents", [])
+    pending = [(ob, fr) for ob, fr in build.pending_bone_parents
                if id(fr) in owner and id(ob) not in skinned]
     if not pending:
         return

@@ -10,6 +10,12 @@ from collections.abc import Callable
 import bpy
 
 MAX_NAME_BYTES = 255 if bpy.app.version >= (5, 0, 0) else 63
+BONE_NAME_BYTES = 63  # bones kept the old limit in 5.0 (measured)
+
+
+def cut(name: str, limit: int) -> str:
+    """``name`` in at most ``limit`` UTF-8 bytes, never ending inside a character."""
+    return name.encode("utf-8")[:limit].decode("utf-8", errors="ignore")
 
 
 def fit(name: str, warn: Callable[[str], None]) -> str:
@@ -17,6 +23,6 @@ def fit(name: str, warn: Callable[[str], None]) -> str:
     raw = name.encode("utf-8")
     if len(raw) <= MAX_NAME_BYTES:
         return name
-    short = raw[:MAX_NAME_BYTES].decode("utf-8", errors="ignore")
+    short = cut(name, MAX_NAME_BYTES)
     warn(f"name '{name}' is longer than Blender's {MAX_NAME_BYTES} bytes; shortened to '{short}'")
     return short
