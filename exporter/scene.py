@@ -235,6 +235,10 @@ def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Obje
     if key in build.shared:
         shared = build.shared[key]
         if shared is None or opts.instance_meshes:
+            if shared is not None:
+                # D3DX and our importer read {Name} references; Assimp (FORMAT.md §7.6) cannot.
+                build.warn("meshes shown by several objects are written once and referenced; "
+                           "Assimp-based tools cannot read that: turn off Instance Meshes for them")
             return shared
         return _copy(build, shared, key)
     # x_name: the full name of a datablock whose name Blender cut at 63 bytes on import.

@@ -53,7 +53,9 @@ def test_collection_instances_are_frames_with_shared_meshes(addon, clean_scene, 
     want = instance_points()
     path = xdir / "trees.x"
     result = export(addon, path)
-    assert result.warnings == []  # instanced copies are renamed quietly
+    # Instanced copies are renamed quietly; the only warning is the one about Assimp and references.
+    assert result.warnings == ["meshes shown by several objects are written once and referenced; "
+                               "Assimp-based tools cannot read that: turn off Instance Meshes for them"]
     assert result.meshes == 2  # Trunk and Leaves, each written once for both instances
     model = mod(addon, "xfile_core").read_file(str(path))
     tops = {f.name: f for f in model.frames}
@@ -122,7 +124,7 @@ def test_instance_meshes_off_writes_copies_that_assimp_loads(addon, clean_scene,
         pytest.skip("assimp CLI not installed")
     shared_mesh_scene()
     refs, copies = xdir / "refs.x", xdir / "copies.x"
-    export(addon, refs)
+    assert any("turn off Instance Meshes" in w for w in export(addon, refs).warnings)
     # Why the option exists: Assimp cannot read a {Name} mesh reference inside a Frame
     # (FORMAT.md §7.6), and 5.2.5 rejects this file outright.
     out = subprocess.run(["assimp", "info", str(refs), "-r"], capture_output=True, text=True, timeout=120)

@@ -140,7 +140,9 @@ def test_round_trip_rich_scene(addon, clean_scene, xdir, fmt, float_size, atol):
     before = snapshot()
     path = xdir / f"rich.{fmt}.x"
     result = export(addon, path, format=fmt, float_size=float_size)
-    assert result.warnings == []
+    # The only warning: a shared mesh is written once and referenced, which Assimp cannot read.
+    assert [w for w in result.warnings if "turn off Instance Meshes" not in w] == []
+    assert len(result.warnings) == 1
     assert (result.frames, result.meshes, result.materials) == (5, 3, 2)  # Shared written once
     # relative to the .x file, forward slashes (see exporter/materials.py)
     scene = mod(addon, "xfile_core").read_file(str(path))
