@@ -142,9 +142,11 @@ def _float_field(column: np.ndarray, decimals: int) -> np.ndarray | None:
     return out
 
 
-def format_table(table: np.ndarray, element_format: str, between: str, end: str) -> str | None:
+def format_table(table: np.ndarray, element_format: str, between: str, end: str) -> bytes | None:
     """Rows of ``table`` as ``element_format`` (``%d``/``%.Nf`` fields and literal separators),
-    joined by ``between`` and closed by ``end``; None when a value is too large for the fast path."""
+    joined by ``between`` and closed by ``end``, as ASCII bytes; None when a value is too large
+    for the fast path. When ``end`` is no longer than ``between``, it is written over the last
+    ``between`` and padded with spaces, so the bytes come out of numpy without another copy."""
     literals = _FIELD.split(element_format)
     kinds = _FIELD.findall(element_format)
     fields = [m.group(0) for m in _FIELD.finditer(element_format)]
@@ -171,5 +173,8 @@ def format_table(table: np.ndarray, element_format: str, between: str, end: str)
         if i < len(columns):
             rows[:, pos : pos + columns[i].shape[1]] = columns[i]
             pos += columns[i].shape[1]
-    out = rows.tobytes().decode("ascii")
-    return out[: len(out) - len(between)] + end
+    if len(end) <= len(between):
+        rows[-1, width - len(between) :] = np.frombuffer(end.ljust(len(between)).encode(), dtype=np.uint8)
+        return rows.tobytes()
+    data = rows.tobytes()
+    return data[: len(data) - len(between)] + end.encode()

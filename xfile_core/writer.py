@@ -132,7 +132,7 @@ class _TextWriter:
         self.registry = registry
         self.float_fmt = "%.6f" if float_size == 32 else "%.12f"
         self.layouts = _Layouts()
-        self.out: list[str] = []
+        self.out: list[str | bytes] = []
 
     def template(self, t: Template) -> None:
         lines = [f"template {t.name} {{"]
@@ -182,10 +182,13 @@ class _TextWriter:
         vals = list(values.values())
         for member, value in zip(template.members, vals, strict=False):
             text = self.value(member, value, f"{obj.template}.{member.name}")
-            if text:
+            if isinstance(text, bytes):
+                self.out.extend((pad, text, "\n"))  # no copy of the bulk bytes
+            elif text:
                 self.out.append(pad + text + "\n")
 
-    def value(self, member: Member, value, what: str) -> str:
+    def value(self, member: Member, value, what: str) -> str | bytes:
+        """The member's text with its terminator; bulk arrays come as bytes, straight from numpy."""
         kind = member.type
         if not member.dims:
             if kind in INT_TYPES:
@@ -197,7 +200,7 @@ class _TextWriter:
                 return self.string(value, what) + ";"
             if kind == "VOID":
                 return ""
-            return self.struct(member.ref, value, what) + ";"
+            return _cat([self.struct(member.ref, value, what), ";"])
         if kind in INT_TYPES or kind in FLOAT_TYPES:
             arr = np.asarray(value).ravel()
             if kind in FLOAT_TYPES:
@@ -210,22 +213,23 @@ class _TextWriter:
             if len(arr) == 0:
                 return ""  # nothing to terminate; Assimp rejects a lone ';' here
             if len(arr) >= _VECTORIZE_FROM:
-                fast = format_table(arr.reshape(-1, 1), leaf, ",", "")
+                fast = format_table(arr.reshape(-1, 1), leaf, ",", ";")
                 if fast is not None:
-                    return fast + ";"
+                    return fast
             return ((leaf + ",") * (len(arr) - 1) + leaf) % tuple(arr.tolist()) + ";"
         if not len(value):
             return ""
         if kind in STRING_TYPES:
             return ",".join(self.string(s, what) for s in value) + ";"
         if isinstance(value, Rows):
-            return self.rows(member.ref, value, what) + ";"
-        return ",\n".join(self.struct(member.ref, v, what) for v in value) + ";"
+            return self.rows(member.ref, value, what)
+        return _cat([_cat([self.struct(member.ref, v, what) for v in value], ",\n"), ";"])
 
-    def struct(self, template: Template, value: dict, what: str) -> str:
-        return "".join(self.value(m, v, what) for m, v in zip(template.members, value.values(), strict=False))
+    def struct(self, template: Template, value: dict, what: str) -> str | bytes:
+        return _cat([self.value(m, v, what) for m, v in zip(template.members, value.values(), strict=False)])
 
-    def rows(self, template: Template, rows: Rows, what: str) -> str:
+    def rows(self, template: Template, rows: Rows, what: str) -> str | bytes:
+        """The elements of ``rows`` and the array's closing ';'."""
         n = len(rows)
         if n == 0:
             return ""
@@ -236,7 +240,7 @@ class _TextWriter:
         if np.all(counts == first):
             element = self.layouts.element(template, first, self.float_fmt)[0]
             if n >= _VECTORIZE_FROM:
-                fast = format_table(flat.reshape(n, -1), element, ",\n", "")
+                fast = format_table(flat.reshape(n, -1), element, ",\n", ";")
                 if fast is not None:
                     return fast
             fmt = (element + ",\n") * (n - 1) + element
@@ -245,7 +249,7 @@ class _TextWriter:
             for c in np.unique(counts).tolist():
                 cache[c] = self.layouts.element(template, c, self.float_fmt)[0]
             fmt = ",\n".join([cache[c] for c in counts.tolist()])
-        return fmt % tuple(flat.tolist())
+        return fmt % tuple(flat.tolist()) + ";"
 
     @staticmethod
     def string(value: str, what: str) -> str:
@@ -254,15 +258,39 @@ class _TextWriter:
         return f'"{value}"'
 
 
-def _text_payload(doc: Document, registry: TemplateRegistry, float_size: int) -> bytes:
+def _latin1(text: str) -> bytes:
+    try:
+        return text.encode("latin-1")
+    except UnicodeEncodeError as exc:
+        raise XFileError(f"text cannot be encoded as Latin-1: {exc.object[exc.start : exc.end]!r}") from None
+
+
+def _cat(pieces: list, sep: str = "") -> str | bytes:
+    """Join text pieces; the result is bytes as soon as one piece is (a bulk array)."""
+    if any(isinstance(p, bytes) for p in pieces):
+        return _latin1(sep).join(p if isinstance(p, bytes) else _latin1(p) for p in pieces)
+    return sep.join(pieces)
+
+
+def _text_chunks(doc: Document, registry: TemplateRegistry, float_size: int) -> list[bytes]:
+    """The text payload as byte chunks: runs of small text joined, bulk arrays as they are."""
     writer = _TextWriter(registry, float_size)
     for template in _used_templates(doc, registry):
         writer.template(template)
     writer.objects(doc.objects)
-    try:
-        return "".join(writer.out).encode("latin-1")
-    except UnicodeEncodeError as exc:
-        raise XFileError(f"text cannot be encoded as Latin-1: {exc.object[exc.start : exc.end]!r}") from None
+    chunks: list[bytes] = []
+    run: list[str] = []
+    for piece in writer.out:
+        if isinstance(piece, bytes):
+            if run:
+                chunks.append(_latin1("".join(run)))
+                run = []
+            chunks.append(piece)
+        else:
+            run.append(piece)
+    if run:
+        chunks.append(_latin1("".join(run)))
+    return chunks
 
 
 # -- binary --------------------------------------------------------------------------------------
@@ -489,7 +517,7 @@ def _encode_chunks(doc: Document, format: str, float_size: int) -> list[bytes]:
     if header.is_binary:
         chunks = _binary_chunks(doc, registry, float_size)
     else:
-        chunks = [b"\n", _text_payload(doc, registry, float_size)]
+        chunks = [b"\n", *_text_chunks(doc, registry, float_size)]
     if header.is_compressed:
         chunks = [compress(b"".join(chunks))]
     return [header.to_bytes(), *chunks]
