@@ -1,7 +1,7 @@
 """Export benchmark: our `.x` exporter (bin, txt) against Blender's OBJ, FBX and glTF exporters.
 
 All exporters write the same scene, one smooth, UV-mapped, wavy grid of about
-``--triangles`` triangles with one material, once each; the script prints seconds and the
+``--triangles`` triangles with one material, best of ``--repeat``; the script prints seconds and the
 ratio to the C++ OBJ exporter (``wm.obj_export``). Targets (issue 5): binary `.x` no
 slower than OBJ, text within 2x of it, both faster than FBX and glTF.
 
@@ -56,8 +56,10 @@ def build_grid(triangles: int) -> bpy.types.Object:
 
 
 def main(argv: list[str]) -> int:
-    """Run every exporter once on the same scene; print seconds and ratios to OBJ."""
-    args = runs.parse_args(runs.arg_parser(__doc__, 1_000_000, "fbx, gltf"), argv, "bench-export-")
+    """Run every exporter on the same scene (best of --repeat); print seconds and ratios to OBJ."""
+    ap = runs.arg_parser(__doc__, 1_000_000, "fbx, gltf")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per exporter; the best one counts")
+    args = runs.parse_args(ap, argv, "bench-export-")
     out, skip = args.out, args.skip
 
     with runs.dev_extension_enabled() as ext:
@@ -77,8 +79,8 @@ def main(argv: list[str]) -> int:
             writers.append(("fbx", lambda: runs.export_fbx(files["fbx"])))
         if "gltf" not in skip:
             writers.append(("gltf", lambda: runs.export_gltf(files["gltf"])))
-        # Once each, into the scene built above (the export must not empty it).
-        times = runs.time_runs(writers, 1, empty=False)
+        # Best of --repeat each, into the scene built above (the export must not empty it).
+        times = runs.time_runs(writers, args.repeat, empty=False)
         sizes = {name: f"{os.path.getsize(files[name]) / 1e6:.1f}" for name in times}
 
         base = times["obj"]
