@@ -10,11 +10,15 @@ TRI = "3; 0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;; 1; 3;0,1,2;;"
 MOVE_X = "1,0,0,0, 0,1,0,0, 0,0,1,0, 1,0,0,1;;"
 
 
+def deep_chain(depth: int) -> str:
+    """Frames F0 > F1 > ... each one unit along x from its parent, the last holding a mesh."""
+    body = "".join(f"Frame F{i} {{ FrameTransformMatrix {{ {MOVE_X} }}\n" for i in range(depth))
+    return body + f"Mesh Tip {{ {TRI} }}\n" + "}\n" * depth
+
+
 def test_thousands_of_nested_frames(addon, clean_scene, xdir):
     depth = 1500
-    body = "".join(f"Frame F{i} {{ FrameTransformMatrix {{ {MOVE_X} }}\n" for i in range(depth))
-    body += f"Mesh Tip {{ {TRI} }}\n" + "}\n" * depth
-    result = import_text(addon, xdir, body)
+    result = import_text(addon, xdir, deep_chain(depth))
     assert len(result.objects) == depth
     deepest = bpy.data.objects[f"F{depth - 1}"]
     assert deepest.type == "MESH"
