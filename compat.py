@@ -28,15 +28,20 @@ def set_custom_normals(me: bpy.types.Mesh, corner_normals: np.ndarray, deformed:
     if len(normals) != len(me.loops):
         raise ValueError(f"{len(normals)} normals for {len(me.loops)} corners")
     if HAS_CUSTOM_NORMAL_ATTRIBUTE and not deformed:
-        attr = me.attributes.get("custom_normal")
-        if attr is not None:
-            me.attributes.remove(attr)
-        attr = me.attributes.new("custom_normal", "FLOAT_VECTOR", "CORNER")
-        attr.data.foreach_set("vector", normals.ravel())
+        _set_free_normals(me, normals, "CORNER")
         return
     _split_fans_at_zero_area_faces(me)
     # 4.2 wants a (corners, 3) sequence; a flat array raises TypeError.
     me.normals_split_custom_set(normals)
+
+
+def _set_free_normals(me: bpy.types.Mesh, normals: np.ndarray, domain: str) -> None:
+    """5.0's fast path: the normals as a FLOAT_VECTOR ``custom_normal`` attribute on ``domain``."""
+    attr = me.attributes.get("custom_normal")
+    if attr is not None:
+        me.attributes.remove(attr)
+    attr = me.attributes.new("custom_normal", "FLOAT_VECTOR", domain)
+    attr.data.foreach_set("vector", normals.ravel())
 
 
 def _split_fans_at_zero_area_faces(me: bpy.types.Mesh) -> None:
@@ -72,11 +77,7 @@ def set_custom_vertex_normals(me: bpy.types.Mesh, vertex_normals: np.ndarray, de
     if len(normals) != len(me.vertices):
         raise ValueError(f"{len(normals)} normals for {len(me.vertices)} vertices")
     if HAS_CUSTOM_NORMAL_ATTRIBUTE and not deformed:
-        attr = me.attributes.get("custom_normal")
-        if attr is not None:
-            me.attributes.remove(attr)
-        attr = me.attributes.new("custom_normal", "FLOAT_VECTOR", "POINT")
-        attr.data.foreach_set("vector", normals.ravel())
+        _set_free_normals(me, normals, "POINT")
         return
     _split_fans_at_zero_area_faces(me)
     me.normals_split_custom_set_from_vertices(normals)
