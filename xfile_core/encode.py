@@ -54,6 +54,11 @@ _RGBA = ("red", "green", "blue", "alpha")
 _RGB = ("red", "green", "blue")
 
 
+def _counted_rows(template: str, count: str, array: str, element: str, table: np.ndarray) -> DataObject:
+    """An object whose members are a count and an array of that many ``element`` structs."""
+    return DataObject(template, members={count: len(table), array: Rows.uniform(element, table)})
+
+
 def _matrix(m: np.ndarray) -> dict:
     return {"matrix": np.asarray(m, dtype=np.float64).reshape(16)}
 
@@ -190,10 +195,7 @@ class Encoder:
         if mesh.uvs is not None:
             uvs = np.asarray(mesh.uvs, dtype=np.float64).reshape(-1, 2)
             kids.append(
-                DataObject(
-                    "MeshTextureCoords",
-                    members={"nTextureCoords": len(uvs), "textureCoords": Rows.uniform("Coords2d", uvs)},
-                )
+                _counted_rows("MeshTextureCoords", "nTextureCoords", "textureCoords", "Coords2d", uvs)
             )
         if mesh.vertex_colors is not None:
             vc = mesh.vertex_colors
@@ -204,26 +206,14 @@ class Encoder:
                 ]
             )
             kids.append(
-                DataObject(
-                    "MeshVertexColors",
-                    members={
-                        "nVertexColors": len(table),
-                        "vertexColors": Rows.uniform("IndexedColor", table),
-                    },
-                )
+                _counted_rows("MeshVertexColors", "nVertexColors", "vertexColors", "IndexedColor", table)
             )
         if mesh.material_list is not None:
             kids.append(self.material_list(mesh.material_list))
         if mesh.face_wraps is not None:
             wraps = np.asarray(mesh.face_wraps, dtype=np.int64).reshape(-1, 2)
             kids.append(
-                DataObject(
-                    "MeshFaceWraps",
-                    members={
-                        "nFaceWrapValues": len(wraps),
-                        "faceWrapValues": Rows.uniform("Boolean2d", wraps),
-                    },
-                )
+                _counted_rows("MeshFaceWraps", "nFaceWrapValues", "faceWrapValues", "Boolean2d", wraps)
             )
         if mesh.duplication_indices is not None:
             dup = mesh.duplication_indices
