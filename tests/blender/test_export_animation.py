@@ -117,6 +117,31 @@ def test_no_animation_option_and_static_scene(addon, clean_scene, xdir):
     assert model.animation_sets == [] and model.ticks_per_second is None
 
 
+WALK_KEYS = [(1, (0, 0, 0), (0, 0, 0)), (10, (4, 0, 0), (0, 0, 0))]
+JUMP_KEYS = [(1, (0, 0, 0), (0, 0, 0)), (20, (0, 0, 2), (0, 0, 180))]
+
+
+def keyed_action(ob, name: str, keys) -> bpy.types.Action:
+    """A new action on ``ob`` with (frame, location, rotation in degrees) keys, left unassigned."""
+    for frame, loc, rot_deg in keys:
+        key_object(ob, frame, loc, rot_deg)
+    action = ob.animation_data.action
+    action.name = name
+    ob.animation_data.action = None
+    return action
+
+
+def play_with_stashed(addon, ob, playing, stashed) -> None:
+    """``playing`` assigned, ``stashed`` in a muted NLA track: how the importer leaves two sets."""
+    compat = mod(addon, "compat")
+
+    def slot(action):
+        return action.slots[0] if compat.HAS_SLOTTED_ACTIONS else None
+
+    compat.stash_in_nla(ob, stashed, slot(stashed), mute=True)
+    compat.assign_action(ob, playing, slot(playing))
+
+
 def _play(addon, ob, action):
     """Make ``action`` play on ``ob`` alone (test helper, as a user would)."""
     compat = mod(addon, "compat")
@@ -128,20 +153,11 @@ def _play(addon, ob, action):
 
 
 def test_stashed_actions_become_more_animation_sets(addon, clean_scene, xdir):
-    compat = mod(addon, "compat")
     ob = cube_object("Walker")
-    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
-    key_object(ob, 10, (4, 0, 0), (0, 0, 0))
-    walk = ob.animation_data.action
-    walk.name = "Walk"
-    ob.animation_data.action = None
-    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
-    key_object(ob, 20, (0, 0, 2), (0, 0, 180))
-    jump = ob.animation_data.action
-    jump.name = "Jump"
+    walk = keyed_action(ob, "Walk", WALK_KEYS)
+    jump = keyed_action(ob, "Jump", JUMP_KEYS)
     # Jump plays; Walk waits in a muted NLA track, as the importer leaves a second set
-    compat.stash_in_nla(ob, walk, walk.slots[0] if compat.HAS_SLOTTED_ACTIONS else None, mute=True)
-    compat.assign_action(ob, jump, jump.slots[0] if compat.HAS_SLOTTED_ACTIONS else None)
+    play_with_stashed(addon, ob, jump, walk)
     want_jump = worlds_at([1, 7, 20], ["Walker"])
     bpy.context.scene.frame_set(3)
     path = xdir / "sets.x"
@@ -171,19 +187,10 @@ def test_a_longer_muted_set_does_not_stretch_what_plays(addon, clean_scene, xdir
     # Walk (frames 1-10) plays; Jump (1-20) waits in a muted track, as the importer stashes
     # a file's further sets. The first set is Walk's 10 frames, not 20 (Testwuson.X had its
     # 24-frame set written 88 frames long, holding the last pose).
-    compat = mod(addon, "compat")
     ob = cube_object("Walker")
-    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
-    key_object(ob, 20, (0, 0, 2), (0, 0, 180))
-    jump = ob.animation_data.action
-    jump.name = "Jump"
-    ob.animation_data.action = None
-    key_object(ob, 1, (0, 0, 0), (0, 0, 0))
-    key_object(ob, 10, (4, 0, 0), (0, 0, 0))
-    walk = ob.animation_data.action
-    walk.name = "Walk"
-    compat.stash_in_nla(ob, jump, jump.slots[0] if compat.HAS_SLOTTED_ACTIONS else None, mute=True)
-    compat.assign_action(ob, walk, walk.slots[0] if compat.HAS_SLOTTED_ACTIONS else None)
+    jump = keyed_action(ob, "Jump", JUMP_KEYS)
+    walk = keyed_action(ob, "Walk", WALK_KEYS)
+    play_with_stashed(addon, ob, walk, jump)
     path = xdir / "sets.x"
     export(addon, path, format="bin", float_size=64)
     sets = mod(addon, "xfile_core").read_file(str(path)).animation_sets
