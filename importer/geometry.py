@@ -189,7 +189,7 @@ def _merge_map(mesh: Mesh, positions: np.ndarray, label: str,
     return idx
 
 
-def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Callable,
+def prepare(mesh: Mesh, label: str, to_blender_points: Callable, to_blender_dirs: Callable,
             flip: bool, use_normals: bool, merge: bool, warn: Callable[[str], None]) -> MeshArrays:
     """Validate, convert and flatten ``mesh`` for Blender (see the module docstring)."""
     positions = np.asarray(mesh.positions, dtype=np.float64).reshape(-1, 3)
@@ -262,7 +262,7 @@ def prepare(mesh: Mesh, label: str, conv_points: np.ndarray, to_blender_dirs: Ca
     loop_start = np.zeros(len(kept_sizes), dtype=np.int32)
     if len(kept_sizes) > 1:
         np.cumsum(kept_sizes[:-1], out=loop_start[1:])
-    pos = (points @ conv_points.T).astype(np.float32) if len(points) else np.zeros((0, 3), np.float32)
+    pos = to_blender_points(points)
     return MeshArrays(
         positions=pos,
         loop_start=loop_start,

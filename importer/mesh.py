@@ -65,7 +65,7 @@ def build_meshes(build: ImportBuild, progress=None) -> None:
         label = labels[id(mesh)]
         flip = build.flips_winding != (id(mesh) in mirrored)
         arrays = geometry.prepare(
-            mesh, label, build.conv_scaled, build.blender_directions, flip,
+            mesh, label, build.blender_points, build.blender_directions, flip,
             build.options.use_file_normals, build.options.merge_duplicates, build.warn)
         # Skinned meshes get an Armature modifier: their custom normals must follow it.
         deformed = bool(build.options.import_skin and mesh.skin_weights)
