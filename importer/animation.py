@@ -167,12 +167,6 @@ def sample_many(items: list[tuple[Animation, np.ndarray | None]],
     return out
 
 
-def sample_local(anim: Animation, rest: np.ndarray | None,
-                 extra_times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Key times (ticks) and local row-vector matrices (n, 4, 4) of one Animation, plus notes."""
-    return sample_many([(anim, rest)], extra_times)[0]
-
-
 def split_basis(m: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Blender column-vector matrices (n, 4, 4) = T · R · S as location, quaternion, scale."""
     loc, quat, scale = anim_math.split_columns(m)

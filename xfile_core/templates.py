@@ -36,10 +36,6 @@ class Template:
     restriction: str | list[tuple[str, str | None]] | None = None  # None closed, "open", or names
     depth: int = 1  # 1 + deepest struct member
 
-    @property
-    def is_open(self) -> bool:
-        return self.restriction is not None
-
 
 class TemplateRegistry:
     """Templates by case-insensitive name; later registrations override earlier ones."""
