@@ -206,7 +206,8 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
         default=False)
     empties_for_frames: BoolProperty(
         name="Empties for Frames",
-        description="Create an empty for every frame that holds no mesh, so the hierarchy is kept",
+        description="Create an empty for every frame that holds no mesh, so the hierarchy is kept "
+                    "(frames holding custom data objects always get one, to keep that data)",
         default=True)
     texture_folders: StringProperty(
         name="Texture Folders",

@@ -449,12 +449,14 @@ def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
             stored = next((a[PROP_SET] for a in actions if a.get(PROP_SET)), None)
             name = stored or plan.name
             aset = AnimationSet(name=names.name_for(name, name))
+            aset.extras, kept = build.custom.animation_objects(actions)
             for k in set_keys:
                 rows = np.searchsorted(sampled, wanted[k])
                 ticks = np.round((wanted[k] + offset) * base.ticks_per_frame).astype(np.int64)
                 target = frames[k].name
-                aset.animations.append(_animation(target, ticks, mats[k][rows], kinds.get(target),
-                                                  options.get(target)))
+                anim = _animation(target, ticks, mats[k][rows], kinds.get(target), options.get(target))
+                anim.extras = kept.get(str(target), [])
+                aset.animations.append(anim)
             model.animation_sets.append(aset)
     finally:
         scene.frame_set(before, subframe=sub)  # the user's frame, as it was

@@ -28,6 +28,7 @@ ENCODING = "x_encoding"
 LEADING = "x_data_leading"
 PATCH = "x_patch"
 PATCH_CHECK = "x_patch_check"
+ANIMATION_DATA = "x_animation_data"
 
 
 def export_encoding(context, requested: str) -> str:
@@ -90,8 +91,25 @@ class CustomData:
         """The data objects kept in ``holder``'s ``x_data`` (an ID, a bone, or None)."""
         if holder is None:
             return []
-        doc = self._parse(holder.get(DATA), f"{label}'s {DATA}")
+        return self.objects_in(holder.get(DATA), f"{label}'s {DATA}")
+
+    def objects_in(self, text, label: str) -> list[DataObject]:
+        """The data objects of one kept ``.x`` text (none when ``text`` is not a string)."""
+        doc = self._parse(text, label)
         return list(doc.objects) if doc is not None else []
+
+    def animation_objects(self, actions: list) -> tuple[list[DataObject], dict[str, list[DataObject]]]:
+        """What the importer kept of an AnimationSet on its actions: the set's own custom
+        objects, and each Animation's by the frame it animates."""
+        own = next((a for a in actions if isinstance(a.get(DATA), str)), None)
+        set_objects = self.objects(own, f"action '{own.name}'") if own is not None else []
+        per_target: dict[str, list[DataObject]] = {}
+        for act in actions:
+            for target, text in act.get(ANIMATION_DATA, {}).items():
+                if target not in per_target:
+                    per_target[target] = self.objects_in(
+                        text, f"action '{act.name}' {ANIMATION_DATA}[{target!r}]")
+        return set_objects, per_target
 
     def patch(self, ob: bpy.types.Object) -> PatchMesh | None:
         """The PatchMesh an object's mesh was tessellated from, while its vertices are unedited."""

@@ -37,7 +37,7 @@ import numpy as np
 from .. import anim_math, compat
 from ..anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
 from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
-from . import timebase
+from . import custom_data, timebase
 
 if TYPE_CHECKING:
     from ..xfile_core.model import Animation, Frame
@@ -326,6 +326,7 @@ class _Track:
     channels: list[_Channel] = field(default_factory=list)
     keys: dict[str, str] = field(default_factory=dict)  # target frame name -> key types as read
     options: dict[str, list[int]] = field(default_factory=dict)  # target -> AnimationOptions
+    extras: dict[str, list] = field(default_factory=dict)  # target -> the Animation's custom objects
 
 
 def converter_for(build: ImportBuild) -> Converter:
@@ -535,6 +536,8 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 tr.channels.append(_Channel(prefix, group, dense * rate, mine, loc[row], quat[row],
                                             scale[row], anim.open_closed == 0))
                 tr.keys[anim.target] = key_types_read(anim)
+                if anim.extras:
+                    tr.extras[str(anim.target)] = anim.extras
                 if anim.open_closed is not None or anim.position_quality is not None:
                     tr.options[anim.target] = [-1 if v is None else int(v)
                                                for v in (anim.open_closed, anim.position_quality)]
@@ -553,7 +556,9 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 actions.append(act)
                 shared = act
                 remember_time_base(act, aset, base, ticks_per_frame, scene.ticks_per_second)
+                custom_data.keep_set_data(build, act, aset.extras, set_name)
             remember_keys(act, track)
+            custom_data.keep_animation_data(build, act, track.extras, set_name)
             new_fcurve, slot = compat.action_fcurves(act, track.idb)
             _write_track(new_fcurve, track)
             if playing:

@@ -37,6 +37,7 @@ ENCODING = "x_encoding"
 LEADING = "x_data_leading"  # on the scene: how many of its x_data objects come before the frames
 PATCH = "x_patch"
 PATCH_CHECK = "x_patch_check"
+ANIMATION_DATA = "x_animation_data"  # on an action: {target frame: its Animation's custom objects}
 
 _STANDARD = frozenset(n.lower() for n in standard_registry().names())
 
@@ -77,6 +78,31 @@ def _keep(build: ImportBuild, holder, key: str, objects: list[DataObject], templ
         build.warn(f"{label}: its custom data cannot be kept as text ({exc}); it is not kept")
 
 
+def keep_set_data(build: ImportBuild, act: bpy.types.Action, objects: list[DataObject],
+                  set_name: str) -> None:
+    """The AnimationSet's own custom objects, on the action made from it."""
+    if objects:
+        _keep(build, act, DATA, objects, list(build.scene.templates), f"AnimationSet '{set_name}'")
+
+
+def keep_animation_data(build: ImportBuild, act: bpy.types.Action, by_target: dict[str, list[DataObject]],
+                        set_name: str) -> None:
+    """Each Animation's custom objects, on the action, by the name of the frame it animates
+    (an action can hold several IDs' slots, so the entries of later tracks are added)."""
+    if not by_target:
+        return
+    kept = {k: v for k, v in act.get(ANIMATION_DATA, {}).items()}
+    templates = list(build.scene.templates)
+    for target, objects in by_target.items():
+        holder: dict = {}
+        label = f"AnimationSet '{set_name}', animation of '{target}'"
+        _keep(build, holder, "text", objects, templates, label)
+        if "text" in holder:
+            kept[target] = holder["text"]
+    if kept:
+        act[ANIMATION_DATA] = kept
+
+
 def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
     """Put the custom objects, raw names and patches of ``build.scene`` on its datablocks."""
     scene: Scene = build.scene
@@ -108,9 +134,8 @@ def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
         if patch is not None:
             _keep(build, me, PATCH, [Encoder(Scene()).patch_mesh(patch)], templates, f"patch {patch.name!r}")
             me[PATCH_CHECK] = patch_check(me)
-    if lost:
-        build.warn(f"{lost} custom data objects sit in frames that got no object (Empties for Frames "
-                   "is off); they are not kept")
+    if lost:  # the hierarchy pass keeps every frame with custom objects: a bug if this happens
+        build.warn(f"{lost} custom data objects sit in frames that got no object; they are not kept")
     materials = _materials(scene)
     for mat_id, bmat in build.materials.items():
         mat = materials.get(mat_id)
@@ -121,14 +146,61 @@ def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
             _keep(build, bmat, DATA, mat.extras, templates, f"material {mat.name!r}")
     bscene = getattr(build.context, "scene", None)
     if bscene is not None:
-        if scene.extras:
-            _keep(build, bscene, DATA, scene.extras, templates, "the file's top level")
-            bscene[LEADING] = scene.leading_extras
-        custom = [t for t in templates if t.name.lower() not in _STANDARD]
-        if custom:
-            _keep(build, bscene, TEMPLATES, [], templates, "the file's templates", declare_all=True)
-        if scene.encoding:
-            bscene[ENCODING] = scene.encoding
+        _store_top_level(build, bscene, scene, templates)
+
+
+def _kept_document(build: ImportBuild, holder, key: str) -> Document | None:
+    """What an earlier import left in ``holder[key]``, read back (None when there is none)."""
+    text = holder.get(key)
+    if not isinstance(text, str) or not text.strip():
+        return None
+    from ..xfile_core.reader import read_tree_bytes
+
+    try:
+        doc = read_tree_bytes(text.encode("utf-8"), key, encoding="utf-8")
+    except XFileError as exc:
+        build.warn(f"the scene's {key} is not .x text ({exc}); replaced by this file's")
+        return None
+    strings.plain(doc)
+    return doc
+
+
+def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[Template]) -> None:
+    """The file's top-level custom objects and template declarations on the Blender scene,
+    after those an earlier import into the same scene left there (the export writes the
+    scene, so both files' objects belong in it): leading objects with the leading ones,
+    the others after them."""
+    if scene.extras:
+        earlier = _kept_document(build, bscene, DATA)
+        objects, lead = list(scene.extras), scene.leading_extras
+        decls = list(templates)
+        if earlier is not None:
+            before = max(0, min(int(bscene.get(LEADING, 0) or 0), len(earlier.objects)))
+            objects = (earlier.objects[:before] + objects[:lead] + earlier.objects[before:]
+                       + objects[lead:])
+            lead += before
+            decls += _new_templates(earlier.templates, decls)
+        _keep(build, bscene, DATA, objects, decls, "the file's top level")
+        bscene[LEADING] = lead
+    custom = [t for t in templates if t.name.lower() not in _STANDARD]
+    if custom:
+        earlier = _kept_document(build, bscene, TEMPLATES)
+        decls = (list(earlier.templates) if earlier is not None else []) + list(templates)
+        decls = _new_templates(decls, [])
+        _keep(build, bscene, TEMPLATES, [], decls, "the file's templates", declare_all=True)
+    if scene.encoding and not bscene.get(ENCODING):
+        bscene[ENCODING] = scene.encoding  # the first file's: new names are written in it
+
+
+def _new_templates(candidates: list[Template], known: list[Template]) -> list[Template]:
+    """``candidates`` whose names are not in ``known`` nor earlier in ``candidates``."""
+    seen = {t.name.lower() for t in known}
+    out = []
+    for t in candidates:
+        if t.name.lower() not in seen:
+            seen.add(t.name.lower())
+            out.append(t)
+    return out
 
 
 def _materials(scene: Scene) -> dict:

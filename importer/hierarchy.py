@@ -7,7 +7,8 @@ The rule (the exporter reads it back the same way):
   mesh data itself, so a Frame{Mesh} exported again is a Frame{Mesh}, and the object
   list matches what modellers see in DirectX tools (one node per part).
 - A frame with no mesh becomes an empty (unless ``empties_for_frames`` is off: then it
-  is not created and its transform is folded into its children's).
+  is not created and its transform is folded into its children's, except when it holds
+  custom data objects, which need a place to be kept and written back).
 - A frame with several meshes becomes an empty with one child object per mesh, each
   with an identity local transform and named after its mesh (or the frame).
 - A top-level mesh outside any frame becomes an object at the root with identity.
@@ -99,7 +100,7 @@ def _frame_objects(build: ImportBuild, frame: Frame, anchor: Frame | None, ancho
             build.pending_bone_parents.append((ob, frame))
         return frame, True
 
-    if not frame.meshes and not build.options.empties_for_frames:
+    if not frame.meshes and not frame.extras and not build.options.empties_for_frames:
         return anchor, anchor_is_bone
 
     data = build.mesh_data[id(frame.meshes[0])] if len(frame.meshes) == 1 else None

@@ -226,6 +226,90 @@ def test_broken_custom_text_is_a_warning_not_a_failure(addon, clean_scene, xdir)
     assert any("object 'Wheel'" in w and "not .x text" in w for w in result.warnings)
 
 
+ANIMATED_CUSTOM = HEADER + b"""
+template LinkInfo { <11111111-0000-0000-0000-000000000011> STRING link; DWORD flags; }
+template SetNote { <11111111-0000-0000-0000-000000000012> STRING text; }
+Frame Root {
+ FrameTransformMatrix { 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1;; }
+ Frame Holder { LinkInfo { "handle"; 3; }
+  Frame Part { Mesh PartMesh { """ + TRI + b""" } }
+ }
+}
+AnimationSet Spin {
+ SetNote { "loops"; }
+ Animation { {Part} LinkInfo { "part_track"; 7; }
+  AnimationKey { 2; 2; 0; 3; 0,0,0;;, 10; 3; 1,0,0;;; }
+ }
+}
+"""
+
+
+def test_animation_set_and_animation_custom_data_survive(addon, clean_scene, xdir):
+    src = xdir / "animcustom.x"
+    src.write_bytes(ANIMATED_CUSTOM)
+    _import(addon, src)
+    act = bpy.data.actions["Spin"]
+    assert "SetNote" in act["x_data"] and '"loops"' in act["x_data"]
+    assert '"part_track"' in act["x_animation_data"]["Part"]
+    out = xdir / "animcustom_out.x"
+    export(addon, out)
+    want = _compare_custom(addon, src, out)
+    assert [(e[0][-1], e[1]) for e in want] == [
+        ("Frame:Holder", "LinkInfo"), ("AnimationSet:Spin", "SetNote"), ("Animation:", "LinkInfo")]
+    export(addon, xdir / "animcustom_out.bin.x", format="bin")
+    _compare_custom(addon, src, xdir / "animcustom_out.bin.x")
+
+
+def test_frame_with_custom_data_keeps_its_empty_when_empties_are_off(addon, clean_scene, xdir):
+    src = xdir / "animcustom.x"
+    src.write_bytes(ANIMATED_CUSTOM)
+    result = _import(addon, src, empties_for_frames=False)
+    assert not any("not kept" in w for w in result.warnings)
+    holder = bpy.data.objects["Holder"]
+    assert holder.type == "EMPTY" and '"handle"' in holder["x_data"]
+    assert "Root" not in bpy.data.objects  # a frame with nothing to keep is still folded away
+    assert bpy.data.objects["Part"].parent == holder
+    out = xdir / "folded.x"
+    export(addon, out)
+    custom = _custom_objects(_tree(addon, out), _standard(addon))
+    assert next(c[0][-1] for c in custom if c[1] == "LinkInfo") == "Frame:Holder"
+
+
+TOP_A = HEADER + b"""template Tag { <11111111-0000-0000-0000-000000000021> STRING t; }
+Tag { "a_first"; }
+Frame A { Mesh { """ + TRI + b""" } }
+Tag { "a_last"; }
+"""
+TOP_B = HEADER + b"""template Other { <11111111-0000-0000-0000-000000000022> DWORD n; }
+Other { 1; }
+Frame B { Mesh { """ + TRI + b""" } }
+Other { 2; }
+"""
+
+
+def test_second_import_adds_its_top_level_data_to_the_scenes(addon, clean_scene, xdir):
+    (xdir / "a.x").write_bytes(TOP_A)
+    (xdir / "b.x").write_bytes(TOP_B)
+    _import(addon, xdir / "a.x")
+    _import(addon, xdir / "b.x")
+    kept = bpy.context.scene["x_data"]
+    assert all(s in kept for s in ('"a_first"', '"a_last"', "Other {", "template Tag", "template Other"))
+    assert "template Tag" in bpy.context.scene["x_templates"]
+    assert "template Other" in bpy.context.scene["x_templates"]
+    out = xdir / "ab.x"
+    export(addon, out)
+    doc = _tree(addon, out)
+    std = _standard(addon)
+    top = [(o.template, _plain(o.members)) for o in doc.objects if o.template.lower() not in std]
+    frames = [i for i, o in enumerate(doc.objects) if o.template == "Frame"]
+    first_custom = [i for i, o in enumerate(doc.objects) if o.template.lower() not in std]
+    # Each file's leading object still leads, each trailing one still trails.
+    assert top == [("Tag", {"t": "a_first"}), ("Other", {"n": 1}),
+                   ("Tag", {"t": "a_last"}), ("Other", {"n": 2})]
+    assert first_custom[:2] == [0, 1] and first_custom[2] > frames[-1]
+    assert {t.name for t in doc.templates} >= {"Tag", "Other"}
+
+
 # -- patches ---------------------------------------------------------------------------------
 def _quad_patch_points(addon):
     """A bicubic patch with P_ij = (i/3, j/3, i*j/9): the surface is z = x*y over the unit square."""
