@@ -118,6 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="convert in N worker processes (default 1: in this process)")
     p.add_argument("--timeout", type=float, metavar="SECONDS",
                    help="stop a file that takes longer (it fails; runs the files in worker processes)")
+    p.add_argument("--blender", metavar="PATH",
+                   help="run the workers in this Blender binary, with the extension installed "
+                        "(PATH -b -c x_convert --worker); by default the Blender running x_convert")
     p.add_argument("--shard", metavar="I/N",
                    help="convert only the I-th of N equal shares of the inputs (I from 1 to N)")
     p.add_argument("--report", metavar="FILE.json", help="write one JSON record per input to this file")
@@ -348,13 +351,13 @@ def main(argv: list[str]) -> int:
         _print_record(rec, args.verbose)
         progress.step(rec)
 
-    if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout):
+    if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout or args.blender):
         from . import cli_workers
 
         for rec in items:
             if isinstance(rec, Record):
                 done(rec)
-        for rec in cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout):
+        for rec in cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout, args.blender):
             done(rec)
     else:
         for item in items:

@@ -36,12 +36,16 @@ RESULT_PREFIX = "@@x_convert result "
 CRASH_ENV = "X_CONVERT_TEST_CRASH_ON"
 HANG_ENV = "X_CONVERT_TEST_HANG_ON"  # ... or hangs, as a converter stuck in a loop would
 START_ATTEMPTS = 3
+ISOLATED = "IO_SCENE_X_ISOLATED_RESOURCES"  # set by scripts/dev_extension.py with its temp folder
 
 
-def worker_command() -> tuple[list[str], bool]:
-    """The command line that starts one worker, and whether it needs its own user resources."""
-    binary = bpy.app.binary_path
-    if not getattr(bpy.app, "module", not binary):  # inside a Blender binary, the extension installed
+def worker_command(blender: str | None = None) -> tuple[list[str], bool]:
+    """The command line that starts one worker, and whether it needs its own user resources.
+
+    ``blender``: a Blender binary with the extension installed (``x_convert --blender``);
+    by default the running Blender, or this Python beside the bpy module."""
+    binary = blender or bpy.app.binary_path
+    if blender or not getattr(bpy.app, "module", not binary):
         return [binary, "--background", "--command", "x_convert", "--worker"], False
     script = Path(__file__).resolve().parent / "scripts" / "x_convert.py"
     if not script.is_file():
@@ -82,13 +86,17 @@ def _die() -> None:
 class _Worker:
     """One worker process and the temporary user-resources folder it may have."""
 
-    def __init__(self, verbose: bool) -> None:
-        cmd, own_resources = worker_command()
+    def __init__(self, verbose: bool, blender: str | None = None) -> None:
+        cmd, own_resources = worker_command(blender)
         env = dict(os.environ)
         self.resources = None
         if own_resources:  # module-mode workers must not share (or write) one preferences folder
             self.resources = tempfile.mkdtemp(prefix="io_scene_x-worker-")
             env["BLENDER_USER_RESOURCES"] = self.resources
+        elif env.get("BLENDER_USER_RESOURCES") and env.get("BLENDER_USER_RESOURCES") == env.get(ISOLATED):
+            # A checkout isolated itself (scripts/dev_extension.py); a Blender binary needs the
+            # user's own resources, where the extension is installed.
+            del env["BLENDER_USER_RESOURCES"], env[ISOLATED]
         self.verbose = verbose
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
                                      text=True, encoding="utf-8", errors="replace", bufsize=1)
@@ -135,18 +143,22 @@ class _Worker:
             self.resources = None
 
 
-def _start(verbose: bool) -> tuple[_Worker | None, str]:
+def _start(verbose: bool, blender: str | None) -> tuple[_Worker | None, str]:
     """A worker that said it is ready, or None and why none would start."""
     why = ""
     for _ in range(START_ATTEMPTS):
-        w = _Worker(verbose)
+        try:
+            w = _Worker(verbose, blender)
+        except OSError as exc:  # a --blender that is not there or cannot run
+            return None, f"no worker process would start ({exc})"
         if w.read(READY) is not None:
             return w, ""
         why = w.exit_reason()
     return None, f"no worker process would start ({why})"
 
 
-def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float | None = None) -> None:
+def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float | None = None,
+           blender: str | None = None) -> None:
     worker: _Worker | None = None
     while True:
         try:
@@ -154,7 +166,7 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         except queue.Empty:
             break
         if worker is None:
-            worker, why = _start(verbose)
+            worker, why = _start(verbose, blender)
             if worker is None:
                 out.put(Record(task.src, task.dst, "failed", why))
                 continue
@@ -179,16 +191,18 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         worker.close()
 
 
-def run_pool(tasks: list[Task], jobs: int, verbose: bool = False, timeout: float | None = None):
+def run_pool(tasks: list[Task], jobs: int, verbose: bool = False, timeout: float | None = None,
+             blender: str | None = None):
     """Yield one Record per task, in the order they finish, from ``jobs`` worker processes.
 
-    ``timeout``: seconds one file may take before its worker is killed (the file fails).
+    ``timeout``: seconds one file may take before its worker is killed (the file fails);
+    ``blender``: the Blender binary the workers run in (:func:`worker_command`).
     """
     todo: queue.Queue = queue.Queue()
     for t in tasks:
         todo.put(t)
     out: queue.Queue = queue.Queue()
-    threads = [threading.Thread(target=_serve, args=(todo, out, verbose, timeout), daemon=True)
+    threads = [threading.Thread(target=_serve, args=(todo, out, verbose, timeout, blender), daemon=True)
                for _ in range(min(jobs, len(tasks)))]
     for th in threads:
         th.start()

@@ -28,11 +28,16 @@ REPO_MODULE = "dev"
 PACKAGE = f"bl_ext.{REPO_MODULE}.{EXTENSION_ID}"
 
 
+ISOLATED = "IO_SCENE_X_ISOLATED_RESOURCES"  # cli_workers.py knows this name too
+
+
 def isolate_user_resources() -> str:
     """Point BLENDER_USER_RESOURCES at a fresh temp dir unless it is already set; return it."""
     if "BLENDER_USER_RESOURCES" not in os.environ:
         path = tempfile.mkdtemp(prefix="io_scene_x-user-")
         os.environ["BLENDER_USER_RESOURCES"] = path
+        # So that x_convert --blender does not hand this empty folder to a real Blender.
+        os.environ[ISOLATED] = path
         atexit.register(shutil.rmtree, path, ignore_errors=True)
     return os.environ["BLENDER_USER_RESOURCES"]
 

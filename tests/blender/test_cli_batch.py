@@ -121,3 +121,29 @@ def test_timeout_stops_a_hanging_file_and_goes_on(repo_root, archive, xdir):
     assert recs["test_cube_text.x"]["reason"] == ("took longer than 8 s and its worker was stopped; "
                                                    "a new worker goes on with the rest")
     assert recs["test_cube_binary.x"]["status"] == recs["test_cube_compressed.x"]["status"] == "ok"
+
+
+def test_workers_run_in_the_blender_binary_given(repo_root, archive, xdir):
+    """--blender PATH starts each worker as ``PATH --background --command x_convert --worker``,
+    ignores the start-up lines a binary prints, and does not hand it the checkout's isolated
+    user resources (a real Blender finds the installed extension in the user's own)."""
+    log = xdir / "stand_in.log"
+    binary = xdir / "blender"
+    stand_in = Path(__file__).with_name("blender_stand_in.py")
+    binary.write_text(f'#!/bin/sh\nexec "{sys.executable}" "{stand_in}" "$@"\n')
+    binary.chmod(0o755)
+    out = xdir / "out"
+    proc = x_convert(repo_root, "--blender", binary, "--jobs", "2", "--format", "bin", "--out-dir", out,
+                     archive / "assimp", env={"STAND_IN_LOG": str(log)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "3 of 3 converted"
+    assert (out / "test/models/X/test_cube_text.x").read_bytes()[:16] == b"xof 0303bin 0032"
+    starts = [json.loads(line) for line in log.read_text().splitlines()]
+    assert 1 <= len(starts) <= 2
+    assert all(s["args"] == ["--background", "--command", "x_convert", "--worker"] for s in starts)
+    assert all(s["resources"] is None for s in starts)
+
+    missing = x_convert(repo_root, "--blender", xdir / "no_blender", "--to", ".x", "--out-dir", out,
+                        "--overwrite", archive / "assimp" / "test/models/X/test_cube_text.x")
+    assert missing.returncode == 1
+    assert "no worker process would start" in missing.stderr and "no_blender" in missing.stderr
