@@ -27,11 +27,11 @@ import os
 import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from .. import compat
+from .. import compat, fpe_maps
 from ..fpe_file import Entity, parse_entity
 from ..xfile_core import XFileError
 from ..xfile_core.model import Scene
-from . import textures
+from . import material_maps, textures
 from .build import ImportBuild
 from .options import ImportOptions
 
@@ -62,12 +62,18 @@ def import_fpe(context, filepath: str, options: ImportOptions | None = None, pro
     result = import_file(context, found, options, progress=progress)
     build = ImportBuild(context=context, scene=Scene(), options=options, filepath=filepath)
     try:
-        skin = _apply_skin(build, ent, result.objects, os.path.dirname(found))
+        finder = _texture_finder(build, ent, os.path.dirname(found))
+        cache = textures.TextureCache()
+        materials = _materials(result.objects)
+        skin = _apply_skin(build, ent, materials, finder, cache)
+        maps = _apply_maps(build, ent, materials, finder, cache)
+        textures.report_outside(build, finder, cache)
         clips = _add_clips(build, ent, result.objects)
         _collect(context, ent, result.objects)
         _keep_fields(ent, result.objects)
         build.info(f"entity '{ent.name}': model {os.path.basename(found)}"
                    + (f", skin {os.path.basename(skin)}" if skin else "")
+                   + (f", maps: {', '.join(maps)}" if maps else "")
                    + (f", {clips} clip ranges as NLA strips" if clips else ""))
     except BaseException:
         _remove_new(build, before)  # the entity comes in whole or not at all
@@ -104,40 +110,88 @@ def _roots(objects: list[bpy.types.Object]) -> list[bpy.types.Object]:
     return [ob for ob in objects if ob.parent is None or ob.parent.as_pointer() not in ids]
 
 
-def _apply_skin(build: ImportBuild, ent: Entity, objects: list[bpy.types.Object],
-                model_dir: str) -> str | None:
-    """The ``textured`` image on the base colour of every material of the model; its file, or
-    None when the entity names none or it is missing or no image (the model's textures stay)."""
+def _texture_finder(build: ImportBuild, ent: Entity, model_dir: str) -> textures.TextureFinder:
+    """Textures an entity names are looked up beside it, then beside its model."""
     from .materials import split_folders
 
+    here = os.path.dirname(ent.path)
+    extra = (model_dir,) if os.path.normcase(model_dir) != os.path.normcase(here) else ()
+    return textures.TextureFinder(here, extra + split_folders(build.options.texture_folders))
+
+
+def _materials(objects: list[bpy.types.Object]) -> list[bpy.types.Material]:
+    """The model's materials, each once, in the order of its objects' slots (the index an
+    entity's per-material fields count by)."""
+    out: list[bpy.types.Material] = []
+    seen: set[int] = set()
+    for ob in objects:
+        for slot in getattr(ob, "material_slots", ()):
+            mat = slot.material
+            if mat is not None and mat.as_pointer() not in seen:
+                seen.add(mat.as_pointer())
+                if not mat.node_tree:
+                    mat.use_nodes = True
+                out.append(mat)
+    return out
+
+
+def _load(build: ImportBuild, finder: textures.TextureFinder, cache: textures.TextureCache,
+          name: str) -> bpy.types.Image | None:
+    """The image ``name`` finds (another extension standing in), or None: missing or no image."""
+    if finder.find(name, textures.name_variants(name)) is None:
+        return None
+    image = textures.load_image(build, finder, cache, name, quiet=True)
+    return None if cache.is_placeholder(image) else image
+
+
+def _apply_skin(build: ImportBuild, ent: Entity, materials: list[bpy.types.Material],
+                finder: textures.TextureFinder, cache: textures.TextureCache) -> str | None:
+    """The ``textured`` image on the base colour of every material of the model; its file, or
+    None when the entity names none or it is missing or no image (the model's textures stay)."""
     skin = ent.get("textured")
     if not skin:
         return None
-    extra = (model_dir,) if os.path.normcase(model_dir) != os.path.normcase(os.path.dirname(ent.path)) else ()
-    finder = textures.TextureFinder(os.path.dirname(ent.path),
-                                    extra + split_folders(build.options.texture_folders))
     if finder.find(skin, textures.name_variants(skin)) is None:
         build.warn(f"entity '{ent.name}': its skin '{skin}' was not found (looked in "
                    f"{finder.where_looked()}); the model's own textures are kept")
         return None
-    cache = textures.TextureCache()
     image = textures.load_image(build, finder, cache, skin)
     if cache.is_placeholder(image):  # found, but not an image: load_image said so
         return None
-    path = bpy.path.abspath(image.filepath)
-    textures.report_outside(build, finder, cache)
-    done: set[int] = set()
-    for ob in objects:
-        for slot in getattr(ob, "material_slots", ()):
-            mat = slot.material
-            if mat is None or mat.as_pointer() in done:
-                continue
-            done.add(mat.as_pointer())
-            if not mat.node_tree:
-                mat.use_nodes = True
-            PrincipledBSDFWrapper(mat, is_readonly=False).base_color_texture.image = image
-            mat["x_fpe_textured"] = skin
-    return path
+    for mat in materials:
+        PrincipledBSDFWrapper(mat, is_readonly=False).base_color_texture.image = image
+        mat["x_fpe_textured"] = skin
+    return bpy.path.abspath(image.filepath)
+
+
+def _apply_maps(build: ImportBuild, ent: Entity, materials: list[bpy.types.Material],
+                finder: textures.TextureFinder, cache: textures.TextureCache) -> list[str]:
+    """The other maps of the entity (:mod:`..fpe_maps`) on its materials; one "kind file"
+    entry for each map found. A map a field names and that is missing is a warning; a map
+    only a naming rule suggests is looked for quietly, as the engines do."""
+    skin = ent.get("textured")
+    refs = fpe_maps.named_maps(ent) + fpe_maps.derived_maps(skin or "", ent.get("effect"))
+    found: list[str] = []
+    for ref in refs:
+        derived = ref.derived
+        if ref.kind == fpe_maps.BASE_COLOR and skin:
+            continue  # GameGuru reads per-material base colours only when 'textured' is blank
+        targets = materials if ref.material is None else materials[ref.material:ref.material + 1]
+        if not targets:
+            build.warn(f"entity '{ent.name}': {ref.source} is for material {ref.material}, but the model "
+                       f"has {len(materials)} materials; not used")
+            continue
+        image = next((img for img in (_load(build, finder, cache, n) for n in ref.names) if img), None)
+        if image is None:
+            if not derived:
+                build.warn(f"entity '{ent.name}': {ref.source} = '{ref.names[0]}' was not found (looked in "
+                           f"{finder.where_looked()}); not used")
+            continue
+        for mat in targets:
+            material_maps.wire(mat, ref.kind, image)
+        what = f"{fpe_maps.LABELS[ref.kind]} {os.path.basename(bpy.path.abspath(image.filepath))}"
+        found.append(what + (f" ({ref.source})" if derived else ""))
+    return found
 
 
 def _add_clips(build: ImportBuild, ent: Entity, objects: list[bpy.types.Object]) -> int:

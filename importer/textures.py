@@ -303,8 +303,10 @@ def report_outside(build: ImportBuild, finder: TextureFinder, cache: TextureCach
 
 
 def load_image(build: ImportBuild, finder: TextureFinder, cache: TextureCache | dict,
-               name: str, variants: list[str] | None = None) -> bpy.types.Image:
-    """The image for a texture name: loaded once per import, or a placeholder with a warning."""
+               name: str, variants: list[str] | None = None, quiet: bool = False) -> bpy.types.Image:
+    """The image for a texture name: loaded once per import, or a placeholder with a warning.
+
+    ``quiet``: no info line when another extension stands in (the caller reports the file)."""
     images = cache.images if isinstance(cache, TextureCache) else cache
     variants = variants or name_variants(name)
     shown = variants[0]  # the best reading, for names the user sees
@@ -318,7 +320,7 @@ def load_image(build: ImportBuild, finder: TextureFinder, cache: TextureCache | 
     if path is not None:
         image = _load_checked(build, path, shown)
         if image is not None:
-            if found.substitute:
+            if found.substitute and not quiet:
                 build.info(f"texture '{shown}' not found; used '{path}' (the same name, another extension)")
             if finder.is_outside(path) and isinstance(cache, TextureCache) and path not in cache.outside:
                 cache.outside.append(path)

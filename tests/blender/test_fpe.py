@@ -253,3 +253,99 @@ def test_fpe_files_can_be_dropped_and_picked(addon):
     assert not getattr(fh, "bl_export_operator", "")  # no Collection Exporter entry of its own
     props = bpy.ops.import_scene.directx_x.get_rna_type().properties
     assert "*.fpe" in props["filter_glob"].default.split(";")
+
+
+# -- the entity's other maps ---------------------------------------------------------------------
+def _map_node(mat: bpy.types.Material, kind: str) -> bpy.types.ShaderNodeTexImage:
+    return mat.node_tree.nodes[f"x_fpe_{kind}"]
+
+
+def _feeds(node, depth: int = 3) -> set[str]:
+    """'node type:socket' of every input the node's outputs reach, through up to ``depth`` nodes."""
+    out: set[str] = set()
+    for sock in node.outputs:
+        for link in sock.links:
+            out.add(f"{link.to_node.bl_idname}:{link.to_socket.name}")
+            if depth > 1:
+                out |= _feeds(link.to_node, depth - 1)
+    return out
+
+
+def test_fps_creator_maps_found_from_the_skins_name(addon, clean_scene, entity_folder):
+    write_dds(entity_folder / "ai_N.dds")  # the normal map every ai_*_D2 skin shares
+    save_image(entity_folder / "ai_3_S.tga", "TARGA", (0.5, 0.5, 0.5, 1.0))
+    write_dds(entity_folder / "ai_3_I.dds")  # bumpbone.fx loads no illumination map: not used
+    result = import_entity(addon, entity_folder / "AI (Assault).fpe")
+    mat = result.objects[0].material_slots[0].material
+    normal, spec = _map_node(mat, "normal"), _map_node(mat, "specular")
+    assert image_path(normal.image) == entity_folder / "ai_N.dds" and normal.image.colorspace_settings.is_data
+    assert {"ShaderNodeNormalMap:Color", "ShaderNodeBsdfPrincipled:Normal"} <= _feeds(normal)
+    assert image_path(spec.image) == entity_folder / "ai_3_S.tga"
+    assert _feeds(spec, 1) == {"ShaderNodeBsdfPrincipled:Specular IOR Level"}
+    assert "x_fpe_emission" not in mat.node_tree.nodes
+    assert image_path(base_image(mat.name)) == entity_folder / "ai_3_D2.tga"  # the skin stays the colour
+    assert result.infos[-1] == ("entity 'AI (Assault)': model AI.X, skin ai_3_D2.tga, maps: normal ai_N.dds "
+                                "(FPS Creator naming), specular ai_3_S.tga (FPS Creator naming), "
+                                "6 clip ranges as NLA strips")
+    assert not [i for i in result.infos if "ai_N" in i and i.startswith("texture ")]  # said above
+    # The .x export still names the skin alone: the maps are the engine's, not the model's.
+    out = entity_folder.parent / "out.x"
+    exp = importlib.import_module(addon.__name__ + ".exporter")
+    exp.export_file(bpy.context, str(out), exp.ExportOptions())
+    text = out.read_text()
+    assert 'ai_3_D2.tga"' in text and "ai_N" not in text and "ai_3_S" not in text
+    # An entity with no effect gets no maps: the engine loads them only for an effect.
+    pistol = import_entity(addon, entity_folder / "AI (Pistol).fpe")
+    assert not [n for n in pistol.objects[0].material_slots[0].material.node_tree.nodes
+                if n.name.startswith("x_fpe_")]
+
+
+CRATE = f"""
+Frame Crate {{ Mesh {{ {TRI} MeshMaterialList {{ 1; 1; 0;;
+  Material Wood {{ 1;1;1;1;; 0; 0;0;0;; 0;0;0;; TextureFilename {{ "crate_d.tga"; }} }} }} }} }}
+"""
+
+
+def test_gameguru_maps_found_from_the_skins_name(addon, clean_scene, xdir):
+    folder = xdir / "entitybank" / "user"
+    write_x(folder, CRATE, "crate.x")
+    for name in ("crate_d.dds", "crate_normal.dds", "crate_i.dds", "crate_ao.dds"):
+        write_dds(folder / name)
+    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_d.tga\n"
+                                      "effect = effectbank\\reloaded\\entity_basic.fx\n")
+    result = import_entity(addon, folder / "Crate.fpe")
+    mat = result.objects[0].material_slots[0].material
+    assert image_path(_map_node(mat, "normal").image) == folder / "crate_normal.dds"  # _n missing: _normal
+    emission = _map_node(mat, "emission")
+    assert _feeds(emission, 1) == {"ShaderNodeBsdfPrincipled:Emission Color"}
+    assert mat.node_tree.nodes["Principled BSDF"].inputs["Emission Strength"].default_value == 1.0
+    ao = _map_node(mat, "occlusion")
+    assert image_path(ao.image) == folder / "crate_ao.dds" and _feeds(ao) == set()  # no input for it
+    assert "maps: normal crate_normal.dds (GameGuru naming), illumination crate_i.dds (GameGuru naming), " \
+           "occlusion crate_ao.dds (GameGuru naming)" in result.infos[-1]
+
+
+def test_gameguru_max_fields_name_maps_per_material(addon, clean_scene, xdir):
+    folder = xdir / "max"
+    write_x(folder, CRATE, "crate.x")
+    for name in ("crate_d.dds", "wood_n.dds", "wood_surface.dds", "crate_alt.dds"):
+        write_dds(folder / name)
+    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_d.tga\ntexturealtd = crate_alt.tga\n"
+                                      "normalmap0 = wood_n.dds\nsurfacemap0 = wood_surface.dds\n"
+                                      "emissivemap1 = glow.dds\nocclusionmap0 = gone.dds\n")
+    result = import_entity(addon, folder / "Crate.fpe")
+    mat = result.objects[0].material_slots[0].material
+    assert image_path(_map_node(mat, "normal").image) == folder / "wood_n.dds"
+    surface = _map_node(mat, "surface")
+    assert {"ShaderNodeBsdfPrincipled:Roughness", "ShaderNodeBsdfPrincipled:Metallic"} <= _feeds(surface)
+    split = surface.outputs["Color"].links[0].to_node
+    assert {(link.from_socket.name, link.to_socket.name) for o in split.outputs for link in o.links} == {
+        ("Green", "Roughness"), ("Blue", "Metallic")}
+    alt = _map_node(mat, "alt_base_color")
+    assert image_path(alt.image) == folder / "crate_alt.dds" and _feeds(alt) == set()
+    assert image_path(base_image(mat.name)) == folder / "crate_d.dds"
+    assert "entity 'Crate': emissivemap1 is for material 1, but the model has 1 materials; not used" \
+        in result.warnings
+    (gone,) = [w for w in result.warnings if "occlusionmap0" in w]
+    assert gone.startswith("entity 'Crate': occlusionmap0 = 'gone.dds' was not found (looked in ")
+    assert "x_fpe_occlusion" not in mat.node_tree.nodes
