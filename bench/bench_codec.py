@@ -95,14 +95,14 @@ def main(argv: list[str] | None = None) -> int:
                     f"{theirs if theirs is not None else float('nan'):9.3f} "
                     f"{ratio if ratio is not None else float('nan'):11.2f} {write:8.3f} {write / read:10.2f}"
                 )
+                if fmt == "txt" and ratio is not None:  # the goal holds for every text file
+                    text = f"{path.name}: text read {ratio:.2f}x assimp's speed (goal >= 1.5x)"
+                    verdicts.append((text, ratio >= 1.5))
                 if n >= 1_000_000:
                     if fmt == "bin" and ratio is not None:
                         verdicts.append(
                             (f"{path.name}: binary read {ratio:.1f}x faster than assimp", ratio >= 5)
                         )
-                    if fmt == "txt" and ratio is not None:
-                        text = f"{path.name}: text read {ratio:.2f}x assimp's speed (goal >= 1.5x)"
-                        verdicts.append((text, ratio >= 1.5))
                     limit = 1.5 if fmt in ("bin", "bzip") else 2.0
                     text = f"{path.name}: write {write / read:.2f}x the read (goal <= {limit}x)"
                     verdicts.append((text, write / read <= limit))

@@ -8,7 +8,8 @@ Blender's own FBX and glTF exporters, so every importer reads the same rig. Then
 runs once into an empty scene and the script prints seconds and ratios to the C++ FBX
 importer (``wm.fbx_import``, Blender 5.0+), or to the Python one where that is missing.
 
-Targets (issue 4): binary `.x` faster than all three; text within 2x of the C++ FBX importer.
+Targets: binary `.x` faster than all three, text within 2x of the C++ FBX importer; and the
+stricter goals, binary at most 1.0x and text at most 1.5x of the C++ FBX importer's time.
 
     ~/.cache/io_scene_x/venv-bpy-5.0.1/bin/python bench/bench_skinned_import.py [--triangles N ...]
 
@@ -115,7 +116,13 @@ def report(triangles: int, times: dict[str, float]) -> list[tuple[str, bool]]:
         targets.append((f"{triangles}: x bin faster than {', '.join(others)}",
                         all(times["x bin"] < times[n] for n in others)))
     if "fbx C++" in times:
-        targets.append((f"{triangles}: x txt within 2x of fbx C++", times["x txt"] <= 2.0 * times["fbx C++"]))
+        cpp = times["fbx C++"]
+        targets.append((f"{triangles}: x txt within 2x of fbx C++", times["x txt"] <= 2.0 * cpp))
+        # The stricter goals: binary no slower than the C++ FBX importer, text within 1.5x of it.
+        targets.append((f"{triangles}: x bin {times['x bin'] / cpp:.2f}x fbx C++ (goal <= 1.0x)",
+                        times["x bin"] <= cpp))
+        targets.append((f"{triangles}: x txt {times['x txt'] / cpp:.2f}x fbx C++ (goal <= 1.5x)",
+                        times["x txt"] <= 1.5 * cpp))
     runs.print_targets(targets, indent="  ")
     return targets
 
