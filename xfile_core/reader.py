@@ -12,7 +12,7 @@ from .model import Scene
 from .mszip import decompress
 from .parser import Parser
 from .strings import decode_document as decode_strings
-from .strings import normalize
+from .strings import normalize, shift_jis_pairs
 from .templates import standard_registry
 from .text_lexer import TextLexer
 from .tree import Document
@@ -31,7 +31,7 @@ def read_tree_bytes(data: bytes, source: str = "", encoding: str = "auto") -> Do
     if header.is_binary:
         lexer = BinaryLexer(payload, source, header.float_size, start, base)
     else:
-        lexer = TextLexer(payload, source, start, base)
+        lexer = TextLexer(payload, source, start, base, shift_jis_pairs(payload, encoding))
     registry = standard_registry()
     doc = Document(header=header, registry=registry, source=source, error_at=lexer.error)
     try:

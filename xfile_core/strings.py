@@ -38,6 +38,25 @@ _LABELS = {"utf-8": "UTF-8", "shift-jis": "Shift-JIS", "windows-1252": "Windows-
 # lexer and the writer so whatever one writes the other reads.
 _PAIR = rb"[\x81-\x9f\xe0-\xfc][\x40-\x7e\x80-\xfc]"
 NAME_BYTES = rb"(?:[A-Za-z0-9_]|" + _PAIR + rb"|[\x80-\xff])(?:[A-Za-z0-9_\-.]|" + _PAIR + rb"|[\x80-\xff])*"
+# The same for text that is not Shift-JIS: there a byte 0x80-0xFF never pairs with the next
+# one, and the '}' after the UTF-8 of 'い' (E3 81 84) closes its reference.
+SINGLE_BYTE_NAME_BYTES = rb"(?:[A-Za-z0-9_]|[\x80-\xff])(?:[A-Za-z0-9_\-.]|[\x80-\xff])*"
+
+
+def shift_jis_pairs(data: bytes, encoding: str) -> bool:
+    """Whether names in ``data`` may hold Shift-JIS pairs (a second byte such as '}' or '{'):
+    when the encoding says Shift-JIS, or when the non-ASCII text is not UTF-8. Where tokens
+    end is a matter of the bytes, not of how names are then decoded: a Shift-JIS file read
+    as Windows-1252 still pairs its bytes."""
+    if normalize(encoding) == "shift-jis":
+        return True
+    if data.isascii():
+        return False
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return True
+    return False
 
 
 def _latin1_fallback(exc: UnicodeDecodeError):

@@ -38,6 +38,22 @@ class Template:
     depth: int = 1  # 1 + deepest struct member
 
 
+def _shape(t: Template) -> tuple:
+    # BYTE and UCHAR are one type (the binary encoding writes BYTE as UCHAR); LPSTR is STRING.
+    types = {"BYTE": "UCHAR", "LPSTR": "STRING"}
+    members = tuple((m.name.lower(), types.get(m.type.upper(), m.type.upper()),
+                     tuple(str(d).lower() for d in m.dims)) for m in t.members)
+    restriction = t.restriction
+    if isinstance(restriction, list):
+        restriction = tuple((n.lower(), (g or "").upper()) for n, g in restriction)
+    return (t.guid or "").upper(), members, restriction
+
+
+def same_declaration(a: Template, b: Template) -> bool:
+    """Whether two declarations of one name declare the same data (GUID, members, children)."""
+    return _shape(a) == _shape(b)
+
+
 class TemplateRegistry:
     """Templates by case-insensitive name; later registrations override earlier ones."""
 

@@ -14,16 +14,18 @@ import numpy as np
 
 from . import tokens as T
 from .errors import XFileError
-from .strings import NAME_BYTES
+from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES
 
 _GUID = re.compile(rb"<\s*([0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12})\s*>")
-_NAME = re.compile(NAME_BYTES)  # ASCII identifiers, and other scripts' bytes (strings.py)
+# Names: ASCII identifiers, and other scripts' bytes (strings.py); each pattern that holds a
+# name comes in two forms, with and without Shift-JIS pairs (chosen per file).
+_NAMES = {True: re.compile(NAME_BYTES), False: re.compile(SINGLE_BYTE_NAME_BYTES)}
 # Space and comments, then one token kind: 1 number, 2 punctuation, 3 name, 4 string, 5 GUID.
-# (A name that starts with a digit is taken as a number first and re-read with _NAME.)
-_TOKEN = re.compile(
+# (A name that starts with a digit is taken as a number first and re-read as a name.)
+_TOKENS = {pairs: re.compile(
     rb"(?:[ \t\r\n\x00]+|//[^\r\n]*|#[^\r\n]*)*"
-    rb"(?:([-+]?\.?\d)|([{}()\[\].,;])|(" + NAME_BYTES + rb")|(\")|(<))?"
-)
+    rb"(?:([-+]?\.?\d)|([{}()\[\].,;])|(" + name + rb")|(\")|(<))?"
+) for pairs, name in ((True, NAME_BYTES), (False, SINGLE_BYTE_NAME_BYTES))}
 _PUNCT_TOKENS = {key[0]: (kind, key.decode()) for key, kind in T.PUNCTUATION.items()}
 _NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?:#(?:QNAN|SNAN|IND|INF)\d*)?")
 # A run ends at the first byte that cannot be part of numbers and their separators.
@@ -191,13 +193,13 @@ def _floats(text: bytes) -> np.ndarray | None:
 # not cover (digit-led names, '#' specials, stray bytes) sends the file to the token-by-token
 # lexer, which also gives the errors. Names are tried after numbers, as there: '3dsBox' is a
 # name because no run of numbers can end inside it.
-_BULK = re.compile(
+_BULKS = {pairs: re.compile(
     rb"(?:[ \t\r\n\x00]+|//[^\r\n]*)*"
     rb"(?:([-+]?\.?\d[0-9.eE+\-;, \t\r\n]{0,1024}(?:(?<=[;, \t\r\n])|(?=[{}\"\])]|\Z)))"
-    rb"|([{}()\[\].,;])|(" + NAME_BYTES + rb")|\"([^\"]*)\""
+    rb"|([{}()\[\].,;])|(" + name + rb")|\"([^\"]*)\""
     rb"|<\s*([0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12})\s*>"
     rb"|([^ \t\r\n\x00]))"
-)
+) for pairs, name in ((True, NAME_BYTES), (False, SINGLE_BYTE_NAME_BYTES))}
 _RUN = re.compile(rb"[-+]?\.?\d[0-9.eE+\-;, \t\r\n]*(?:(?<=[;, \t\r\n])|(?=[{}\"\])]|\Z))")
 _SMALL_RUN = 4096  # runs up to this many bytes are parsed together
 _BULK_TAIL = re.compile(rb"(?:[ \t\r\n\x00]+|//[^\r\n]*)*\Z")
@@ -246,7 +248,7 @@ def _run_arrays(run: bytes, spaced: bytes | None = None) -> list[tuple[np.ndarra
     return None if values is None else [(values, 0)]
 
 
-def _bulk_tokens(data: bytes, start: int, words: dict) -> tuple[list, dict] | None:
+def _bulk_tokens(data: bytes, start: int, words: dict, pairs: bool = True) -> tuple[list, dict] | None:
     """All tokens of ``data`` from ``start``, and where each run of numbers ends; None if not clean.
 
     The runs of numbers are joined and parsed by one numpy call, then cut back into one
@@ -262,7 +264,7 @@ def _bulk_tokens(data: bytes, start: int, words: dict) -> tuple[list, dict] | No
     punct = _PUNCT_TOKENS
     end = start
     # The pattern's last branch takes any other byte but space, so no byte is skipped unseen.
-    finditer = _BULK.finditer
+    finditer = _BULKS[pairs].finditer
     matches = finditer(data, start)
     while (m := next(matches, None)) is not None:
         kind = m.lastindex
@@ -424,15 +426,18 @@ def _small_runs(data: bytes, tokens: list, runs: list, extra: list, run_ends: di
 class TextLexer:
     """Tokens from the text encoding; ``position(offset)`` gives line and column for messages."""
 
-    def __init__(self, data: bytes, source: str = "", start: int = 0, base: int = 0) -> None:
+    def __init__(self, data: bytes, source: str = "", start: int = 0, base: int = 0,
+                 shift_jis: bool = True) -> None:
+        """``shift_jis``: names may hold Shift-JIS pairs (``strings.shift_jis_pairs`` decides)."""
         self.data = data
+        self._token, self._name = _TOKENS[shift_jis].match, _NAMES[shift_jis].match
         self.source = source
         self.pos = start
         self.base = base  # added to reported offsets (the header, for compressed text)
         self.special_numbers = 0  # count of 1.#QNAN0-style values read as 0
         self.pending: list[tuple] = []  # a run's integer tail, returned as the next token
         self._words: dict[bytes, tuple] = {}  # each distinct word's (kind, value), decoded once
-        bulk = _bulk_tokens(data, start, self._words)
+        bulk = _bulk_tokens(data, start, self._words, shift_jis)
         self._tokens, self._run_ends = bulk if bulk is not None else (None, None)
         self._index = 0
 
@@ -457,7 +462,7 @@ class TextLexer:
         if self.pending:
             return self.pending.pop()
         data = self.data
-        m = _TOKEN.match(data, self.pos)  # one match skips space and comments and finds the kind
+        m = self._token(data, self.pos)  # one match skips space and comments and finds the kind
         kind = m.lastindex
         if kind == 2:  # punctuation
             pos = m.start(2)
@@ -479,7 +484,7 @@ class TextLexer:
             if data[pos] in _PUNCT_TOKENS:  # '.5x': a dot, then a name
                 self.pos = pos + 1
                 return _PUNCT_TOKENS[data[pos]] + (pos,)
-            m = _NAME.match(data, pos)  # '3dsBox': a name that starts with digits
+            m = self._name(data, pos)  # '3dsBox': a name that starts with digits
             if m is None:
                 raise self.error(f"unexpected character {data[pos : pos + 1].decode('latin-1')!r}", pos)
             self.pos = m.end()

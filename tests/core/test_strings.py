@@ -130,3 +130,18 @@ def test_corpus_file_with_a_windows_1252_path_decodes_it():
     values = [o.members.get("value", "") for o in doc.objects if o.template == "KeyValuePair"]
     assert any("üffel Wuson" in v for v in values)
     assert b"\xfcffel Wuson" in write_tree_bytes(doc)
+
+
+@pytest.mark.parametrize("name", ["い", "ない", "はい", "アイ", "長い名前"])
+def test_utf8_name_ending_in_a_shift_jis_lead_byte_closes_its_reference(name):
+    """The UTF-8 of 'い' (E3 81 84) ends in a byte that leads a Shift-JIS pair, and '}' may
+    follow it as a pair's second byte: in a UTF-8 file it is the '}' closing the reference."""
+    for sep in ("", " "):
+        data = HEADER + f"Frame {name} {{}}\nAnimationSet {{ Animation {{ {{{name}{sep}}} }} }}\n".encode()
+        doc = read_tree_bytes(data)
+        anim = doc.objects[1].children[0]
+        assert [c.name for c in anim.children] == [name]
+        assert read_bytes(data).animation_sets[0].animations[0].target == name
+    # The same name in a Shift-JIS file still reads, with its pairs.
+    sjis = HEADER + f"Frame {name}ボ {{}}\nAnimationSet {{ Animation {{ {{{name}ボ}} }} }}\n".encode("cp932")
+    assert read_bytes(sjis).animation_sets[0].animations[0].target == name + "ボ"
