@@ -19,6 +19,7 @@ import contextlib
 import glob
 import json
 import os
+import shutil
 import sys
 import time
 import traceback
@@ -120,7 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop a file that takes longer (it fails; runs the files in worker processes)")
     p.add_argument("--blender", metavar="PATH",
                    help="run the workers in this Blender binary, with the extension installed "
-                        "(PATH -b -c x_convert --worker); by default the Blender running x_convert")
+                        "(PATH -b -c x_convert --worker); by default the workers are the Blender "
+                        "running x_convert, or this Python with bpy for a checkout")
     p.add_argument("--shard", metavar="I/N",
                    help="convert only the I-th of N equal shares of the inputs (I from 1 to N)")
     p.add_argument("--report", metavar="FILE.json", help="write one JSON record per input to this file")
@@ -386,6 +388,8 @@ def _usage_error(args: argparse.Namespace) -> str:
         return "--jobs takes a number from 1 up"
     if args.timeout is not None and args.timeout <= 0:
         return "--timeout takes a number of seconds above 0"
+    if args.blender and shutil.which(args.blender) is None:
+        return f"--blender: '{args.blender}' is not a program that can be run"
     if args.shard:
         try:
             parse_shard(args.shard)

@@ -158,7 +158,10 @@ def _start(verbose: bool, blender: str | None) -> tuple[_Worker | None, str]:
 
 
 def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float | None = None,
-           blender: str | None = None) -> None:
+           blender: str | None = None, broken: list[str] | None = None) -> None:
+    """Convert tasks in one worker until none are left. ``broken`` (shared by the threads):
+    once no worker would start, the reason, and the other files fail with it at once."""
+    broken = [] if broken is None else broken
     worker: _Worker | None = None
     while True:
         try:
@@ -166,8 +169,12 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         except queue.Empty:
             break
         if worker is None:
+            if broken:
+                out.put(Record(task.src, task.dst, "failed", broken[0]))
+                continue
             worker, why = _start(verbose, blender)
             if worker is None:
+                broken.append(why)
                 out.put(Record(task.src, task.dst, "failed", why))
                 continue
         # --timeout: a watchdog kills a worker that takes too long; it is then replaced like a crash.
@@ -202,8 +209,9 @@ def run_pool(tasks: list[Task], jobs: int, verbose: bool = False, timeout: float
     for t in tasks:
         todo.put(t)
     out: queue.Queue = queue.Queue()
-    threads = [threading.Thread(target=_serve, args=(todo, out, verbose, timeout, blender), daemon=True)
-               for _ in range(min(jobs, len(tasks)))]
+    broken: list[str] = []
+    args = (todo, out, verbose, timeout, blender, broken)
+    threads = [threading.Thread(target=_serve, args=args, daemon=True) for _ in range(min(jobs, len(tasks)))]
     for th in threads:
         th.start()
     for _ in tasks:

@@ -8,7 +8,9 @@ GameGuru MAX's ``entity_loaddata``):
 - **Fields that name a map.** ``texturealtd`` (an alternate diffuse a script swaps in), and
   GameGuru's per-material ``basecolormapN``, ``normalmapN``, ``surfacemapN`` (occlusion,
   roughness, metalness in R, G, B), ``emissivemapN``, ``occlusionmapN`` and
-  ``displacementmapN``, N the material's index in the model.
+  ``displacementmapN``, N counted from 0 over the model's materials in the order they
+  first appear (GameGuru MAX counts its meshes: the same for the usual one material a
+  mesh, not checked against the engine for models whose meshes share materials).
 - **Maps found from the skin's name**, which the engines load only when the entity names an
   ``effect``: FPS Creator takes ``X_D2.tga`` to mean ``X_N``, ``X_S`` and ``X_I`` beside it
   (which of them, by the effect: ``bumpent.fx`` normal only, ``bumpbone.fx`` normal and
@@ -84,9 +86,11 @@ def named_maps(ent: Entity) -> list[MapRef]:
     seen: set[str] = set()
     for f in ent.fields:
         low = f.key.lower()
-        if not f.value or low in seen:
+        if low in seen:
             continue
         seen.add(low)
+        if not f.value:  # a blank field names nothing (the engine's default stays)
+            continue
         if low == "texturealtd":
             out.append(MapRef(ALT_BASE_COLOR, None, (f.value,), f.key))
             continue

@@ -37,12 +37,14 @@ ranges.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
 from .. import anim_math, compat
+from ..prop_keys import target_key
 from ..xfile_core.model import (
     KEY_MATRIX,
     KEY_MATRIX_DOC,
@@ -366,9 +368,38 @@ def _plan_actions(plan, obs: list) -> list:
 def _prop_dict(actions: list, prop: str) -> dict:
     out: dict = {}
     for act in actions:
-        for k, v in act.get(prop, {}).items():
-            out.setdefault(k, v)
+        kept = act.get(prop)
+        if hasattr(kept, "items"):  # a user may have put anything there
+            for k, v in kept.items():
+                out.setdefault(k, v)
     return out
+
+
+_NUMBERED = re.compile(r"\.\d{3,}\Z")
+
+
+def _kept_names(k, written: str, ob: bpy.types.Object) -> list[str]:
+    """The frame names the importer may have keyed a node's kept entries by: the name written
+    now, the file's full name (``x_name``), and the Blender name without the ``.001`` Blender
+    adds when the same file is imported twice."""
+    names = [str(written)]
+    if is_bone(k):
+        names.append(str(k[2]))
+    else:
+        kept = ob.get("x_name")
+        if isinstance(kept, str) and kept:
+            names.append(kept)
+        names += [ob.name, _NUMBERED.sub("", ob.name)]
+    return list(dict.fromkeys(names))
+
+
+def _kept(entries: dict, names: list[str]):
+    """The entry of the first of ``names`` that has one (keys as ``prop_keys.target_key``)."""
+    for name in names:
+        value = entries.get(target_key(name))
+        if value is not None:
+            return value
+    return None
 
 
 def _animation(target: str, ticks: np.ndarray, m: np.ndarray, kinds: str | None,
@@ -454,8 +485,9 @@ def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
                 rows = np.searchsorted(sampled, wanted[k])
                 ticks = np.round((wanted[k] + offset) * base.ticks_per_frame).astype(np.int64)
                 target = frames[k].name
-                anim = _animation(target, ticks, mats[k][rows], kinds.get(target), options.get(target))
-                anim.extras = kept.get(str(target), [])
+                looks = _kept_names(k, target, owner(k))
+                anim = _animation(target, ticks, mats[k][rows], _kept(kinds, looks), _kept(options, looks))
+                anim.extras = _kept(kept, looks) or []
                 aset.animations.append(anim)
             model.animation_sets.append(aset)
     finally:

@@ -18,7 +18,7 @@ from ..xfile_core.decode import decode_document
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import PatchMesh, Scene
 from ..xfile_core.reader import read_tree_bytes
-from ..xfile_core.templates import Template
+from ..xfile_core.templates import Template, same_declaration
 from ..xfile_core.tree import DataObject
 
 DATA = "x_data"
@@ -84,6 +84,14 @@ class CustomData:
             return None
         strings.plain(doc)  # new text now: written in the export's encoding
         for t in doc.templates:
+            known = self.templates.get(t.name.lower())
+            if known is not None and not same_declaration(known, t):
+                # Two imported files with one template name for different data: one file's
+                # objects cannot be written with the other's declaration.
+                self.warn(f"{label}: template '{t.name}' is declared differently in other custom data "
+                          "of this scene; these objects are not written")
+                return None
+        for t in doc.templates:
             self.templates.setdefault(t.name.lower(), t)
         return doc
 
@@ -91,7 +99,7 @@ class CustomData:
         """The data objects kept in ``holder``'s ``x_data`` (an ID, a bone, or None)."""
         if holder is None:
             return []
-        return self.objects_in(holder.get(DATA), f"{label}'s {DATA}")
+        return self.objects_in(holder.get(DATA), f"{DATA} of {label}")
 
     def objects_in(self, text, label: str) -> list[DataObject]:
         """The data objects of one kept ``.x`` text (none when ``text`` is not a string)."""
@@ -105,10 +113,13 @@ class CustomData:
         set_objects = self.objects(own, f"action '{own.name}'") if own is not None else []
         per_target: dict[str, list[DataObject]] = {}
         for act in actions:
-            for target, text in act.get(ANIMATION_DATA, {}).items():
+            kept = act.get(ANIMATION_DATA)
+            if not hasattr(kept, "items"):
+                continue
+            for target, text in kept.items():
                 if target not in per_target:
                     per_target[target] = self.objects_in(
-                        text, f"action '{act.name}' {ANIMATION_DATA}[{target!r}]")
+                        text, f"{ANIMATION_DATA}[{target!r}] of action '{act.name}'")
         return set_objects, per_target
 
     def patch(self, ob: bpy.types.Object) -> PatchMesh | None:

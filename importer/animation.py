@@ -36,6 +36,7 @@ import numpy as np
 
 from .. import anim_math, compat
 from ..anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
+from ..prop_keys import target_key
 from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
 from . import custom_data, timebase
 
@@ -500,9 +501,11 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 continue
             targets.append((anim, frame, idb, prefix, group, left, right, label))
         groups, key_tracks = group_animations([(t[0], t[1].matrix) for t in targets])
-        for target, (_by_type, notes) in zip(targets, key_tracks, strict=True):
+        for target, (by_type, notes) in zip(targets, key_tracks, strict=True):
             for note in notes:
                 build.warn(f"{target[-1]}: {note}")
+            if not by_type and target[0].extras:
+                build.warn(f"{target[-1]}: it has no keys, so its custom data objects are not kept")
         batches = []
         for members, times, owns in groups:
             rep = key_tracks[members[0]][0]
@@ -535,14 +538,15 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 mine = added | ~np.isin(dense, owns[row])
                 tr.channels.append(_Channel(prefix, group, dense * rate, mine, loc[row], quat[row],
                                             scale[row], anim.open_closed == 0))
-                tr.keys[anim.target] = key_types_read(anim)
+                tr.keys[target_key(anim.target)] = key_types_read(anim)
                 if anim.extras:
                     tr.extras[str(anim.target)] = anim.extras
                 if anim.open_closed is not None or anim.position_quality is not None:
-                    tr.options[anim.target] = [-1 if v is None else int(v)
+                    tr.options[target_key(anim.target)] = [-1 if v is None else int(v)
                                                for v in (anim.open_closed, anim.position_quality)]
         if not tracks:
-            build.warn(f"AnimationSet '{set_name}' animates nothing; no action made")
+            lost = " (its custom data objects are not kept)" if aset.extras else ""
+            build.warn(f"AnimationSet '{set_name}' animates nothing; no action made{lost}")
             continue
         shared = None
         playing = not first  # the first set that animates anything is the one that plays
@@ -556,7 +560,8 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 actions.append(act)
                 shared = act
                 remember_time_base(act, aset, base, ticks_per_frame, scene.ticks_per_second)
-                custom_data.keep_set_data(build, act, aset.extras, set_name)
+                if k == 0:  # one action per set holds the set's own objects
+                    custom_data.keep_set_data(build, act, aset.extras, set_name)
             remember_keys(act, track)
             custom_data.keep_animation_data(build, act, track.extras, set_name)
             new_fcurve, slot = compat.action_fcurves(act, track.idb)

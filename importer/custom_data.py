@@ -21,11 +21,12 @@ import zlib
 import bpy
 import numpy as np
 
+from ..prop_keys import target_key
 from ..xfile_core import strings
 from ..xfile_core.encode import Encoder
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Mesh, PatchMesh, Scene
-from ..xfile_core.templates import Template, standard_registry
+from ..xfile_core.templates import Template, same_declaration, standard_registry
 from ..xfile_core.tree import DataObject, Document
 from ..xfile_core.writer import write_tree_bytes
 from .build import ImportBuild
@@ -69,13 +70,16 @@ def _raw_name(idb, name) -> None:
 
 
 def _keep(build: ImportBuild, holder, key: str, objects: list[DataObject], templates: list[Template],
-          label: str, **kw) -> None:
-    """``holder[key]`` = the text form of ``objects``; a warning (not a failed import) when the
-    text encoding cannot hold them (a string with '"', a NaN read from a binary file)."""
+          label: str, **kw) -> bool:
+    """``holder[key]`` = the text form of ``objects``; True when kept. A warning (not a failed
+    import) when the text encoding cannot hold them (a string with '"', a NaN read from a
+    binary file) or the objects do not fit their declarations."""
     try:
         holder[key] = text_form(objects, templates, **kw)
-    except XFileError as exc:
+    except (XFileError, ValueError, TypeError) as exc:
         build.warn(f"{label}: its custom data cannot be kept as text ({exc}); it is not kept")
+        return False
+    return True
 
 
 def keep_set_data(build: ImportBuild, act: bpy.types.Action, objects: list[DataObject],
@@ -91,14 +95,15 @@ def keep_animation_data(build: ImportBuild, act: bpy.types.Action, by_target: di
     (an action can hold several IDs' slots, so the entries of later tracks are added)."""
     if not by_target:
         return
-    kept = {k: v for k, v in act.get(ANIMATION_DATA, {}).items()}
+    earlier = act.get(ANIMATION_DATA)
+    kept = dict(earlier.items()) if hasattr(earlier, "items") else {}
     templates = list(build.scene.templates)
     for target, objects in by_target.items():
         holder: dict = {}
         label = f"AnimationSet '{set_name}', animation of '{target}'"
         _keep(build, holder, "text", objects, templates, label)
         if "text" in holder:
-            kept[target] = holder["text"]
+            kept[target_key(target)] = holder["text"]
     if kept:
         act[ANIMATION_DATA] = kept
 
@@ -170,26 +175,43 @@ def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[T
     after those an earlier import into the same scene left there (the export writes the
     scene, so both files' objects belong in it): leading objects with the leading ones,
     the others after them."""
+    kept_templates = _kept_document(build, bscene, TEMPLATES)
+    clash = _clash(kept_templates.templates if kept_templates is not None else [], templates)
     if scene.extras:
         earlier = _kept_document(build, bscene, DATA)
-        objects, lead = list(scene.extras), scene.leading_extras
-        decls = list(templates)
-        if earlier is not None:
-            before = max(0, min(int(bscene.get(LEADING, 0) or 0), len(earlier.objects)))
-            objects = (earlier.objects[:before] + objects[:lead] + earlier.objects[before:]
-                       + objects[lead:])
-            lead += before
-            decls += _new_templates(earlier.templates, decls)
-        _keep(build, bscene, DATA, objects, decls, "the file's top level")
-        bscene[LEADING] = lead
+        clash = clash or (earlier is not None and _clash(earlier.templates, templates))
+        if clash:
+            build.warn(f"the file's top-level custom data is not kept: it declares template '{clash}' "
+                       "differently from a file imported into this scene before")
+        else:
+            objects, lead = list(scene.extras), scene.leading_extras
+            decls = list(templates)
+            if earlier is not None:
+                before = max(0, min(int(bscene.get(LEADING, 0) or 0), len(earlier.objects)))
+                objects = (earlier.objects[:before] + objects[:lead] + earlier.objects[before:]
+                           + objects[lead:])
+                lead += before
+                decls = list(earlier.templates) + _new_templates(decls, earlier.templates)
+            if _keep(build, bscene, DATA, objects, decls, "the file's top level"):
+                bscene[LEADING] = lead
     custom = [t for t in templates if t.name.lower() not in _STANDARD]
     if custom:
-        earlier = _kept_document(build, bscene, TEMPLATES)
-        decls = (list(earlier.templates) if earlier is not None else []) + list(templates)
-        decls = _new_templates(decls, [])
+        # The earlier declarations first: on a clash they stay (the data kept with them needs them).
+        earlier_decls = list(kept_templates.templates) if kept_templates is not None else []
+        decls = earlier_decls + _new_templates(templates, earlier_decls)
         _keep(build, bscene, TEMPLATES, [], decls, "the file's templates", declare_all=True)
     if scene.encoding and not bscene.get(ENCODING):
         bscene[ENCODING] = scene.encoding  # the first file's: new names are written in it
+
+
+def _clash(earlier: list[Template], templates: list[Template]) -> str:
+    """The name of a custom template ``templates`` declares otherwise than ``earlier``, or ''."""
+    before = {t.name.lower(): t for t in earlier if t.name.lower() not in _STANDARD}
+    for t in templates:
+        old = before.get(t.name.lower())
+        if old is not None and not same_declaration(old, t):
+            return t.name
+    return ""
 
 
 def _new_templates(candidates: list[Template], known: list[Template]) -> list[Template]:

@@ -168,29 +168,44 @@ def _apply_maps(build: ImportBuild, ent: Entity, materials: list[bpy.types.Mater
                 finder: textures.TextureFinder, cache: textures.TextureCache) -> list[str]:
     """The other maps of the entity (:mod:`..fpe_maps`) on its materials; one "kind file"
     entry for each map found. A map a field names and that is missing is a warning; a map
-    only a naming rule suggests is looked for quietly, as the engines do."""
+    only a naming rule suggests is looked for quietly, as the engines do, and never takes
+    the place of one a field gave that material."""
     skin = ent.get("textured")
     refs = fpe_maps.named_maps(ent) + fpe_maps.derived_maps(skin or "", ent.get("effect"))
+    filled: set[tuple[str, int]] = set()  # (kind, material index) a field gave
     found: list[str] = []
     for ref in refs:
-        derived = ref.derived
         if ref.kind == fpe_maps.BASE_COLOR and skin:
             continue  # GameGuru reads per-material base colours only when 'textured' is blank
-        targets = materials if ref.material is None else materials[ref.material:ref.material + 1]
+        if ref.material is None:
+            targets = [(i, m) for i, m in enumerate(materials) if (ref.kind, i) not in filled]
+        else:
+            targets = [(ref.material, materials[ref.material])] if ref.material < len(materials) else []
         if not targets:
-            build.warn(f"entity '{ent.name}': {ref.source} is for material {ref.material}, but the model "
-                       f"has {len(materials)} materials; not used")
+            if not ref.derived:
+                what = ("the model has no materials" if ref.material is None else
+                        f"it is for material index {ref.material} (from 0), and the model has "
+                        f"{len(materials)} material{'s' if len(materials) != 1 else ''}")
+                build.warn(f"entity '{ent.name}': {ref.source} not used: {what}")
             continue
         image = next((img for img in (_load(build, finder, cache, n) for n in ref.names) if img), None)
         if image is None:
-            if not derived:
+            if not ref.derived:
                 build.warn(f"entity '{ent.name}': {ref.source} = '{ref.names[0]}' was not found (looked in "
                            f"{finder.where_looked()}); not used")
             continue
-        for mat in targets:
-            material_maps.wire(mat, ref.kind, image)
-        what = f"{fpe_maps.LABELS[ref.kind]} {os.path.basename(bpy.path.abspath(image.filepath))}"
-        found.append(what + (f" ({ref.source})" if derived else ""))
+        wired = 0
+        for index, mat in targets:
+            if material_maps.wire(mat, ref.kind, image) is None:
+                build.warn(f"entity '{ent.name}': material '{mat.name}' has no Principled BSDF node; "
+                           f"its {fpe_maps.LABELS[ref.kind]} map is not added")
+                continue
+            wired += 1
+            if not ref.derived:
+                filled.add((ref.kind, index))
+        if wired:
+            what = f"{fpe_maps.LABELS[ref.kind]} {os.path.basename(bpy.path.abspath(image.filepath))}"
+            found.append(what + (f" ({ref.source})" if ref.derived else ""))
     return found
 
 

@@ -30,8 +30,12 @@ def node_name(kind: str) -> str:
     return f"x_fpe_{kind}"
 
 
-def wire(mat: bpy.types.Material, kind: str, image: bpy.types.Image) -> bpy.types.ShaderNodeTexImage:
-    """Put ``image`` into ``mat`` as a map of ``kind``; returns its Image Texture node."""
+def wire(mat: bpy.types.Material, kind: str, image: bpy.types.Image) -> bpy.types.ShaderNodeTexImage | None:
+    """Put ``image`` into ``mat`` as a map of ``kind``; returns its Image Texture node, or None
+    when the material has no Principled BSDF to wire it to (the wrapper would add a second one
+    that nothing renders)."""
+    if mat.node_tree is None or PrincipledBSDFWrapper(mat, is_readonly=True).node_principled_bsdf is None:
+        return None
     if kind in _DATA and not image.colorspace_settings.is_data:
         image.colorspace_settings.is_data = True  # numbers, not colours (before the wrapper sees it)
     wrapper = PrincipledBSDFWrapper(mat, is_readonly=False)

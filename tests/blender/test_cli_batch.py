@@ -141,9 +141,29 @@ def test_workers_run_in_the_blender_binary_given(repo_root, archive, xdir):
     starts = [json.loads(line) for line in log.read_text().splitlines()]
     assert 1 <= len(starts) <= 2
     assert all(s["args"] == ["--background", "--command", "x_convert", "--worker"] for s in starts)
-    assert all(s["resources"] is None for s in starts)
+    # The checkout's own isolated folder is not handed on; one the user set is.
+    own = os.environ.get("BLENDER_USER_RESOURCES")
+    passed_on = None if own is None or own == os.environ.get("IO_SCENE_X_ISOLATED_RESOURCES") else own
+    assert all(s["resources"] == passed_on for s in starts)
 
     missing = x_convert(repo_root, "--blender", xdir / "no_blender", "--to", ".x", "--out-dir", out,
                         "--overwrite", archive / "assimp" / "test/models/X/test_cube_text.x")
-    assert missing.returncode == 1
-    assert "no worker process would start" in missing.stderr and "no_blender" in missing.stderr
+    assert missing.returncode == 2
+    assert f"--blender: '{xdir / 'no_blender'}' is not a program that can be run" in missing.stderr
+
+
+def test_a_blender_whose_workers_never_start_fails_the_batch_once(repo_root, archive, xdir):
+    """A binary that runs but never says it is ready (no extension there) is tried a few times,
+    not a few times for every file."""
+    log = xdir / "starts.log"
+    binary = xdir / "blender"
+    binary.write_text(f'#!/bin/sh\necho start >> "{log}"\nexit 1\n')
+    binary.chmod(0o755)
+    proc = x_convert(repo_root, "--blender", binary, "--jobs", "2", "--to", ".x", "--out-dir", xdir / "out",
+                     archive)
+    assert proc.returncode == 1
+    assert proc.stdout.splitlines()[-1] == "0 of 7 converted (7 failed)"
+    failed = [line for line in proc.stderr.splitlines() if line.startswith("FAILED")]
+    assert len(failed) == 7 and all(line.endswith("no worker process would start (exit code 1)")
+                                    for line in failed)
+    assert len(log.read_text().splitlines()) <= 2 * 3  # each of the two threads tries three times at most

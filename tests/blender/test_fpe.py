@@ -344,8 +344,42 @@ def test_gameguru_max_fields_name_maps_per_material(addon, clean_scene, xdir):
     alt = _map_node(mat, "alt_base_color")
     assert image_path(alt.image) == folder / "crate_alt.dds" and _feeds(alt) == set()
     assert image_path(base_image(mat.name)) == folder / "crate_d.dds"
-    assert "entity 'Crate': emissivemap1 is for material 1, but the model has 1 materials; not used" \
-        in result.warnings
+    assert "entity 'Crate': emissivemap1 not used: it is for material index 1 (from 0), and the model " \
+        "has 1 material" in result.warnings
     (gone,) = [w for w in result.warnings if "occlusionmap0" in w]
     assert gone.startswith("entity 'Crate': occlusionmap0 = 'gone.dds' was not found (looked in ")
     assert "x_fpe_occlusion" not in mat.node_tree.nodes
+
+
+def test_a_map_a_field_names_wins_over_the_one_the_skins_name_suggests(addon, clean_scene, xdir):
+    folder = xdir / "both"
+    write_x(folder, CRATE, "crate.x")
+    for name in ("crate_d.dds", "crate_n.dds", "crate_s.dds", "wood_n.dds"):
+        write_dds(folder / name)
+    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_d.tga\nnormalmap0 = wood_n.dds\n"
+                                      "effect = effectbank\\reloaded\\entity_basic.fx\n")
+    result = import_entity(addon, folder / "Crate.fpe")
+    mat = result.objects[0].material_slots[0].material
+    assert image_path(_map_node(mat, "normal").image) == folder / "wood_n.dds"
+    assert image_path(_map_node(mat, "specular").image) == folder / "crate_s.dds"  # no field for it
+    line = result.infos[-1]
+    assert "normal wood_n.dds, specular crate_s.dds (GameGuru naming)" in line and "crate_n" not in line
+
+
+def test_a_material_without_principled_bsdf_gets_no_map(addon, clean_scene, xdir):
+    """wire() leaves a material a user rebuilt without Principled BSDF alone (the wrapper would
+    add a second BSDF and output that nothing renders); the entity import then warns."""
+    maps = importlib.import_module(addon.__name__ + ".importer.material_maps")
+    mat = bpy.data.materials.new("Glow")
+    if not mat.node_tree:
+        mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    for n in [n for n in nodes if n.bl_idname == "ShaderNodeBsdfPrincipled"]:
+        nodes.remove(n)
+    emit = nodes.new("ShaderNodeEmission")
+    out = next(n for n in nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    mat.node_tree.links.new(emit.outputs[0], out.inputs["Surface"])
+    before = sorted(n.bl_idname for n in nodes)
+    image = bpy.data.images.load(str(write_dds(xdir / "n.dds")))
+    assert maps.wire(mat, "normal", image) is None
+    assert sorted(n.bl_idname for n in mat.node_tree.nodes) == before

@@ -310,6 +310,67 @@ def test_second_import_adds_its_top_level_data_to_the_scenes(addon, clean_scene,
     assert {t.name for t in doc.templates} >= {"Tag", "Other"}
 
 
+def test_second_import_declaring_a_template_otherwise_keeps_the_first_files_data(addon, clean_scene, xdir):
+    (xdir / "a.x").write_bytes(TOP_A)
+    clash = TOP_B.replace(b"template Other", b"template Tag").replace(b"Other {", b"Tag {")
+    (xdir / "b.x").write_bytes(clash + b"Frame C { Tag { 5; } Mesh { " + TRI + b" } }\n")
+    _import(addon, xdir / "a.x")
+    result = _import(addon, xdir / "b.x")
+    assert "the file's top-level custom data is not kept: it declares template 'Tag' differently from a " \
+           "file imported into this scene before" in result.warnings
+    assert '"a_first"' in bpy.context.scene["x_data"] and "DWORD n" not in bpy.context.scene["x_templates"]
+    out = xdir / "clash.x"
+    exported = export(addon, out)  # frame C's Tag cannot be written with a.x's Tag: a warning, no crash
+    assert any("template 'Tag' is declared differently in other custom data" in w and "object 'C'" in w
+               for w in exported.warnings)
+    doc = _tree(addon, out)
+    tags = [_plain(o.members) for o in doc.objects if o.template == "Tag"]
+    assert tags == [{"t": "a_first"}, {"t": "a_last"}]
+
+
+LONG = "長い名前のフレームはブレンダーのプロパティのキーに入らない"  # 29 characters, 87 bytes in UTF-8
+
+
+def test_animated_frame_with_a_name_longer_than_a_property_key(addon, clean_scene, xdir):
+    body = ANIMATED_CUSTOM.decode().replace("Part", LONG)
+    src = xdir / "long.x"
+    src.write_bytes(body.encode("utf-8"))
+    result = _import(addon, src)
+    assert not [w for w in result.warnings if "not kept" in w]
+    out = xdir / "long_out.x"
+    export(addon, out)
+    want = _compare_custom(addon, src, out)
+    assert ("Animation:", "LinkInfo") in [(e[0][-1], e[1]) for e in want]
+    anim = next(a for s in _tree(addon, out).objects if s.template == "AnimationSet" for a in s.children
+                if getattr(a, "template", "") == "Animation")
+    key = next(c for c in anim.children if getattr(c, "template", "") == "AnimationKey")
+    assert key.members["keyType"] == 2  # the file's position keys, from x_keys under the long name
+
+
+def test_the_same_file_imported_twice_keeps_each_copys_animation_data(addon, clean_scene, xdir):
+    src = xdir / "animcustom.x"
+    src.write_bytes(ANIMATED_CUSTOM)
+    _import(addon, src)
+    _import(addon, src)
+    assert "Part.001" in bpy.data.objects
+    out = xdir / "twice.x"
+    export(addon, out)
+    doc = _tree(addon, out)
+    links = [c.members["link"] for s in doc.objects if s.template == "AnimationSet" for a in s.children
+             if getattr(a, "template", "") == "Animation" for c in a.children
+             if getattr(c, "template", "") == "LinkInfo"]
+    assert links == ["part_track", "part_track"]  # Part and Part.001 (written Part_001) both
+
+
+def test_custom_data_of_an_animation_without_keys_is_reported(addon, clean_scene, xdir):
+    src = xdir / "keyless.x"
+    src.write_bytes(ANIMATED_CUSTOM.replace(b"AnimationSet Spin {", b"AnimationSet Spin {\n"
+                                            b" Animation { {Holder} LinkInfo { \"lonely\"; 1; } }"))
+    result = _import(addon, src)
+    assert ("AnimationSet 'Spin', animation of 'Holder': it has no keys, so its custom data objects are "
+            "not kept") in result.warnings
+
+
 # -- patches ---------------------------------------------------------------------------------
 def _quad_patch_points(addon):
     """A bicubic patch with P_ij = (i/3, j/3, i*j/9): the surface is z = x*y over the unit square."""
