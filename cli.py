@@ -29,6 +29,7 @@ from pathlib import Path
 import bpy
 
 X_EXT = ".x"
+FPE_EXT = ".fpe"  # FPS Creator / GameGuru entities: read (their model as the game shows it), not written
 # Extensions Blender itself reads and writes, and how.
 BLENDER_FORMATS = (".blend", ".glb", ".gltf", ".fbx", ".obj")
 FORMATS = ("txt", "bin", "tzip", "bzip")
@@ -46,7 +47,9 @@ extension (default .x) in --out-dir (default: beside the input; a folder's
 sub-folders are kept below --out-dir); -o names the output of a single input. A .x
 written beside an input .x is called NAME.FORMAT.x (an encoding already in the
 name is replaced, so NAME.bzip.x to txt gives NAME.txt.x). One side of every
-conversion must be .x; the other may be .x, .blend, .glb, .gltf, .fbx or .obj.
+conversion must be .x; the other may be .x, .blend, .glb, .gltf, .fbx or .obj. An
+FPS Creator / GameGuru entity (.fpe) converts as the game shows it: its model
+with the entity's skin, maps and clips (--entities: folders give their .fpe files).
 
 An output never replaces an input; an existing output is skipped unless
 --overwrite. Prints "ok IN -> OUT" per converted file on stdout, "FAILED IN:
@@ -123,6 +126,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the workers in this Blender binary, with the extension installed "
                         "(PATH -b -c x_convert --worker); by default the workers are the Blender "
                         "running x_convert, or this Python with bpy for a checkout")
+    p.add_argument("--entities", action="store_true",
+                   help="folders give their FPS Creator / GameGuru entity files (.fpe) instead of .x "
+                        "files: each converts as the game shows it, its model with the entity's skin, "
+                        "maps and clip ranges, named after the entity")
     p.add_argument("--shard", metavar="I/N",
                    help="convert only the I-th of N equal shares of the inputs (I from 1 to N)")
     p.add_argument("--report", metavar="FILE.json", help="write one JSON record per input to this file")
@@ -161,8 +168,11 @@ def animation_options(args: argparse.Namespace) -> tuple[dict, dict]:
 # --- inputs --------------------------------------------------------------------------------------
 
 
-def readable_extensions(to: str) -> tuple[str, ...]:
-    """The extensions a folder is searched for: whatever converts to ``to``."""
+def readable_extensions(to: str, entities: bool = False) -> tuple[str, ...]:
+    """The extensions a folder is searched for: whatever converts to ``to``; with ``entities``
+    the entity files (``.fpe``) alone, which name the models."""
+    if entities:
+        return (FPE_EXT,)
     return (X_EXT, *BLENDER_FORMATS) if to == X_EXT else (X_EXT,)
 
 
@@ -177,7 +187,7 @@ def _walk(folder: Path, exts: tuple[str, ...], skip: Path | None = None) -> list
     return files
 
 
-def expand_inputs(args: list[str], to: str, out_dir: Path | None = None
+def expand_inputs(args: list[str], to: str, out_dir: Path | None = None, entities: bool = False
                   ) -> tuple[list[tuple[Path, Path | None]], list[tuple[str, str]]]:
     """(input file, the folder argument it was found under or None) in order, and (argument, problem).
 
@@ -187,7 +197,7 @@ def expand_inputs(args: list[str], to: str, out_dir: Path | None = None
     """
     found: list[tuple[Path, Path | None]] = []
     problems: list[tuple[str, str]] = []
-    exts = readable_extensions(to)
+    exts = readable_extensions(to, entities)
     pending = list(args)
     lists: set[str] = set()
     while pending:
@@ -277,7 +287,7 @@ def plan(args: argparse.Namespace) -> list[Task | Record]:
     to = (args.to or X_EXT) if not args.output else Path(args.output).suffix or X_EXT
     out_dir = Path(args.out_dir) if args.out_dir else None
     found, problems = expand_inputs(args.files, to.lower() if to.startswith(".") else "." + to.lower(),
-                                    out_dir)
+                                    out_dir, args.entities)
     if args.shard:
         shard, count = parse_shard(args.shard)
         found = found[shard - 1::count]
@@ -510,10 +520,12 @@ def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import
     s_ext, d_ext = src.suffix.lower(), dst.suffix.lower()
     if not src.is_file():
         raise ConversionError("no such file")
-    if X_EXT not in (s_ext, d_ext):
+    if d_ext == FPE_EXT:
+        raise ConversionError("entities (.fpe) are read, not written: export the model, --to .x")
+    if X_EXT not in (s_ext, d_ext) and s_ext != FPE_EXT:
         raise ConversionError(f"one side must be .x, not {s_ext or src.name} -> {d_ext or dst.name}")
     for ext in (s_ext, d_ext):
-        if ext not in (X_EXT, *BLENDER_FORMATS):
+        if ext not in (X_EXT, FPE_EXT, *BLENDER_FORMATS):
             raise ConversionError(f"unsupported extension {ext or '(none)'}")
     if _key(src) == _key(dst):
         raise ConversionError("the output would replace the input")
@@ -558,11 +570,13 @@ def _x_to_x(src: Path, dst: Path, fmt: str, float_size: int) -> tuple[list[str],
 
 def _load(src: Path, import_kw: dict) -> tuple[list[str], dict[str, int]]:
     ext = src.suffix.lower()
-    if ext == X_EXT:
+    if ext in (X_EXT, FPE_EXT):
         from .importer import import_file
+        from .importer.fpe import import_fpe
         from .importer.options import ImportOptions
 
-        result = import_file(bpy.context, str(src), ImportOptions(**import_kw))
+        load = import_fpe if ext == FPE_EXT else import_file
+        result = load(bpy.context, str(src), ImportOptions(**import_kw))
         obs = result.objects
         counts = {"objects": len(obs), "meshes": sum(o.type == "MESH" for o in obs),
                   "armatures": sum(o.type == "ARMATURE" for o in obs)}

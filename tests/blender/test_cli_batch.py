@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -167,3 +168,32 @@ def test_a_blender_whose_workers_never_start_fails_the_batch_once(repo_root, arc
     assert len(failed) == 7 and all(line.endswith("no worker process would start (exit code 1)")
                                     for line in failed)
     assert len(log.read_text().splitlines()) <= 2 * 3  # each of the two threads tries three times at most
+
+
+def _glb_json(path: Path) -> dict:
+    data = path.read_bytes()
+    assert data[:4] == b"glTF"
+    (length,) = struct.unpack("<I", data[12:16])
+    return json.loads(data[20:20 + length])
+
+
+def test_an_entity_bank_converts_as_the_game_shows_it(repo_root, xdir):
+    from test_fpe import make_entity_folder
+
+    bank = make_entity_folder(xdir).parent
+    out = xdir / "glb"
+    proc = x_convert(repo_root, "--entities", "--to", ".glb", "--out-dir", out, bank)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "2 of 2 converted"  # the .fpe files, not AI.X itself
+    for entity, skin in (("AI (Assault)", "ai_3_D2"), ("AI (Pistol)", "ai_5_D2")):
+        doc = _glb_json(out / "characters" / f"{entity}.glb")
+        names = [img.get("name", "") + img.get("uri", "") for img in doc.get("images", [])]
+        assert any(skin in n for n in names), names
+        assert doc.get("animations"), entity
+    # One entity to .x: the model, skinned as the entity says.
+    one = xdir / "pistol.x"
+    proc = x_convert(repo_root, "-o", one, bank / "characters" / "AI (Pistol).fpe")
+    assert proc.returncode == 0, proc.stderr
+    assert "ai_5_D2.dds" in one.read_text()
+    proc = x_convert(repo_root, "-o", xdir / "back.fpe", one)
+    assert proc.returncode == 1 and "entities (.fpe) are read, not written" in proc.stderr
