@@ -37,7 +37,6 @@ ranges.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 
 import bpy
@@ -59,7 +58,7 @@ from ..xfile_core.model import (
 )
 from .fcurve_pose import FCurvePoser, playing_fcurves
 from .hierarchy import FramePoser, constraint_drivers, is_bone
-from .names import NameTable
+from .names import NameTable, unnumbered
 
 NEW_TICKS_PER_SECOND = 4800  # D3DX's default, written with AnimTicksPerSecond for new actions
 # Action custom properties the importer writes (importer/animation.py keeps the same names).
@@ -375,9 +374,6 @@ def _prop_dict(actions: list, prop: str) -> dict:
     return out
 
 
-_NUMBERED = re.compile(r"\.\d{3,}\Z")
-
-
 def _kept_names(k, written: str, ob: bpy.types.Object) -> list[str]:
     """The frame names the importer may have keyed a node's kept entries by: the name written
     now, the file's full name (``x_name``), and the Blender name without the ``.001`` Blender
@@ -389,7 +385,7 @@ def _kept_names(k, written: str, ob: bpy.types.Object) -> list[str]:
         kept = ob.get("x_name")
         if isinstance(kept, str) and kept:
             names.append(kept)
-        names += [ob.name, _NUMBERED.sub("", ob.name)]
+        names += [ob.name, unnumbered(ob.name)]
     return list(dict.fromkeys(names))
 
 

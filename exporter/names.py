@@ -50,6 +50,11 @@ def make_safe(name: str, encoding: str = "utf-8") -> str:
 _NUMBERED = re.compile(r"\.\d{3,}\Z")
 
 
+def unnumbered(name: str) -> str:
+    """``name`` without the ``.001`` Blender adds to keep names unique."""
+    return _NUMBERED.sub("", name)
+
+
 def full_name(id_block) -> str:
     """The name to write for a datablock: the importer's ``x_name`` (the whole name from the
     file, which Blender cut at 63 bytes) while the datablock still has the cut name, else its
@@ -59,7 +64,7 @@ def full_name(id_block) -> str:
     if not isinstance(kept, str) or not kept:
         return file_name(id_block, name)
     # Blender may also have numbered the cut name (".001") to keep it unique.
-    stem = _NUMBERED.sub("", name)
+    stem = unnumbered(name)
     return file_name(id_block, kept if stem and kept.startswith(stem) else name)
 
 
