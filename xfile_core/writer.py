@@ -152,6 +152,11 @@ def _used_templates(doc: Document, registry: TemplateRegistry) -> list[Template]
 
 
 # -- text ----------------------------------------------------------------------------------------
+# BYTE is in the format's reserved words, but Wine's d3dxof does not know it and rejects the
+# whole file; UCHAR is the same one-byte type everywhere (and the binary encoding's only one).
+_TEXT_TYPES = {"BYTE": "UCHAR"}
+
+
 class _TextWriter:
     def __init__(self, registry: TemplateRegistry, float_size: int) -> None:
         self.registry = registry
@@ -165,7 +170,7 @@ class _TextWriter:
             lines.append(f" <{t.guid}>")
         for m in t.members:
             dims = "".join(f"[{d}]" for d in m.dims)
-            lines.append(f" {'array ' if m.dims else ''}{m.type} {m.name}{dims};")
+            lines.append(f" {'array ' if m.dims else ''}{_TEXT_TYPES.get(m.type.upper(), m.type)} {m.name}{dims};")
         if t.restriction == "open":
             lines.append(" [...]")
         elif t.restriction:

@@ -411,3 +411,41 @@ def nearest_distance(a: np.ndarray, b: np.ndarray) -> float:
         d = (block * block).sum(axis=1)[:, None] + bb[None, :] - 2.0 * block @ b.T
         worst = max(worst, float(np.sqrt(max(d.min(axis=1).max(), 0.0))))
     return worst
+
+
+@pytest.fixture(scope="module")
+def custom_exports(addon, tmp_path_factory):
+    """Files with the file's own templates and custom objects in frames, meshes, materials,
+    the top level and animations, imported and exported again in every encoding."""
+    from test_realworld import ANIMATED_CUSTOM, FSX
+
+    # AnimationSet admits only Animation children (a restricted template): D3DX rejects a
+    # custom object there, in the file as in its export, so this one keeps them in the Animation.
+    animated = ANIMATED_CUSTOM.replace(b' SetNote { "loops"; }\n', b"")
+    # Wine's d3dxof reads integer data only into WORD and DWORD members (parse_object_members_list:
+    # "Token not supported" for CHAR, UCHAR, SWORD, SDWORD), where Microsoft's reads all of them;
+    # FSX's PartData is a BYTE array. D3DX gets the same file with a DWORD array.
+    words = FSX.replace(b"array BYTE XMLData", b"array DWORD XMLData")
+    folder = tmp_path_factory.mktemp("custom") / "files"
+    folder.mkdir()
+    files = []
+    for name, data in (("fsx", FSX), ("fsxwords", words), ("animcustom", animated)):
+        src = folder.parent / f"{name}.src.x"
+        src.write_bytes(data)
+        bpy.ops.wm.read_homefile(use_empty=True)
+        mod(addon, "importer").import_file(bpy.context, str(src), mod(addon, "importer.options").ImportOptions())
+        for fmt in ENCODINGS:
+            path = folder / f"{name}.{fmt}.x"
+            export(addon, path, format=fmt)
+            files.append((fmt, path))
+    return {"folder": folder, "files": files}
+
+
+def test_every_reader_loads_files_with_custom_templates_and_objects(custom_exports):
+    folder, files = custom_exports["folder"], custom_exports["files"]
+    wine_reads = [(fmt, path) for fmt, path in files if not path.name.startswith("fsx.")]
+    assert d3dx_problems(folder, wine_reads) == []
+    problems, limited, _ = irrlicht_problems(folder, files)
+    assert problems == [] and limited == []
+    assert panda_problems(folder, files) == []
+    assert assimp_problems(files) == []
