@@ -170,7 +170,8 @@ class _TextWriter:
             lines.append(f" <{t.guid}>")
         for m in t.members:
             dims = "".join(f"[{d}]" for d in m.dims)
-            lines.append(f" {'array ' if m.dims else ''}{_TEXT_TYPES.get(m.type.upper(), m.type)} {m.name}{dims};")
+            kind = _TEXT_TYPES.get(m.type.upper(), m.type)
+            lines.append(f" {'array ' if m.dims else ''}{kind} {m.name}{dims};")
         if t.restriction == "open":
             lines.append(" [...]")
         elif t.restriction:

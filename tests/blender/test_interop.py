@@ -433,7 +433,8 @@ def custom_exports(addon, tmp_path_factory):
         src = folder.parent / f"{name}.src.x"
         src.write_bytes(data)
         bpy.ops.wm.read_homefile(use_empty=True)
-        mod(addon, "importer").import_file(bpy.context, str(src), mod(addon, "importer.options").ImportOptions())
+        options = mod(addon, "importer.options").ImportOptions()
+        mod(addon, "importer").import_file(bpy.context, str(src), options)
         for fmt in ENCODINGS:
             path = folder / f"{name}.{fmt}.x"
             export(addon, path, format=fmt)
