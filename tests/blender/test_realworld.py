@@ -153,7 +153,7 @@ def _plain(value):
 
 
 def _custom_templates(doc, standard) -> dict:
-    # The binary encoding has no BYTE token: BYTE is written as UCHAR, the same one-byte type.
+    # BYTE is written as UCHAR, the same one-byte type (no BYTE token in binary, none in Wine's text).
     return {t.name: (t.guid, [(m.name, m.type.replace("BYTE", "UCHAR"), m.dims) for m in t.members],
                      t.restriction)
             for t in doc.templates if t.name.lower() not in standard}
