@@ -13,22 +13,24 @@ from collections.abc import Callable
 
 import bpy
 
+from ..importer.custom_data import (  # the custom properties the importer writes
+    ANIMATION_DATA,
+    DATA,
+    ENCODING,
+    LEADING,
+    PATCH,
+    PATCH_CHECK,
+    RAW_NAME,
+    TEMPLATES,
+    patch_check,
+    read_text_form,
+)
 from ..xfile_core import strings
 from ..xfile_core.decode import decode_document
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import PatchMesh, Scene
-from ..xfile_core.reader import read_tree_bytes
 from ..xfile_core.templates import Template, same_declaration
 from ..xfile_core.tree import DataObject
-
-DATA = "x_data"
-TEMPLATES = "x_templates"
-RAW_NAME = "x_raw_name"
-ENCODING = "x_encoding"
-LEADING = "x_data_leading"
-PATCH = "x_patch"
-PATCH_CHECK = "x_patch_check"
-ANIMATION_DATA = "x_animation_data"
 
 
 def export_encoding(context, requested: str) -> str:
@@ -75,14 +77,13 @@ class CustomData:
             self._parse(scene.get(TEMPLATES), "the scene's x_templates")
 
     def _parse(self, text, label: str):
-        if not isinstance(text, str) or not text.strip():
-            return None
         try:
-            doc = read_tree_bytes(text.encode("utf-8"), label, encoding="utf-8")
+            doc = read_text_form(text, label)  # its strings: written in the export's encoding
         except XFileError as exc:
             self.warn(f"{label}: the custom property is not .x text ({exc}); not written")
             return None
-        strings.plain(doc)  # new text now: written in the export's encoding
+        if doc is None:
+            return None
         for t in doc.templates:
             known = self.templates.get(t.name.lower())
             if known is not None and not same_declaration(known, t):
@@ -128,8 +129,6 @@ class CustomData:
         text = me.get(PATCH) if me is not None else None
         if not isinstance(text, str):
             return None
-        from ..importer.custom_data import patch_check
-
         if me.get(PATCH_CHECK) != patch_check(me):
             self.warn(f"mesh '{me.name}' was a PatchMesh and has been edited: written as a mesh")
             return None

@@ -154,20 +154,25 @@ def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
         _store_top_level(build, bscene, scene, templates)
 
 
-def _kept_document(build: ImportBuild, holder, key: str) -> Document | None:
-    """What an earlier import left in ``holder[key]``, read back (None when there is none)."""
-    text = holder.get(key)
+def read_text_form(text, label: str) -> Document | None:
+    """A kept text (:func:`text_form`) read back, its strings plain (new text from now on);
+    None when ``text`` is empty or not a string, XFileError when it is not ``.x`` text."""
     if not isinstance(text, str) or not text.strip():
         return None
     from ..xfile_core.reader import read_tree_bytes
 
+    doc = read_tree_bytes(text.encode("utf-8"), label, encoding="utf-8")
+    strings.plain(doc)
+    return doc
+
+
+def _kept_document(build: ImportBuild, holder, key: str) -> Document | None:
+    """What an earlier import left in ``holder[key]``, read back (None when there is none)."""
     try:
-        doc = read_tree_bytes(text.encode("utf-8"), key, encoding="utf-8")
+        return read_text_form(holder.get(key), key)
     except XFileError as exc:
         build.warn(f"the scene's {key} is not .x text ({exc}); replaced by this file's")
         return None
-    strings.plain(doc)
-    return doc
 
 
 def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[Template]) -> None:
