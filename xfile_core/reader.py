@@ -18,6 +18,31 @@ from .text_lexer import TextLexer
 from .tree import Document
 
 
+def _parse(lexer, header, registry, source: str) -> Document:
+    doc = Document(header=header, registry=registry, source=source, error_at=lexer.error)
+    Parser(lexer, registry, doc).parse_document()
+    return doc
+
+
+def _parse_text(payload: bytes, source: str, start: int, base: int, header, registry, encoding: str):
+    """(lexer, tree) of text, its names split as ``strings.shift_jis_pairs`` guesses; when that
+    fails, as the other way (a Windows-1252 'é' before '}' looks like Shift-JIS to the guess,
+    and a Shift-JIS file read with another encoding still holds pairs). The first error is
+    the one raised when both fail."""
+    pairs = shift_jis_pairs(payload, encoding)
+    lexer = TextLexer(payload, source, start, base, pairs)
+    try:
+        return lexer, _parse(lexer, header, registry.copy(), source)
+    except XFileError as first:
+        if payload.isascii():
+            raise
+        lexer = TextLexer(payload, source, start, base, not pairs)
+        try:
+            return lexer, _parse(lexer, header, registry, source)
+        except XFileError:
+            raise first from None
+
+
 def read_tree_bytes(data: bytes, source: str = "", encoding: str = "auto") -> Document:
     """Parse a whole file's bytes into the lossless tree.
 
@@ -28,14 +53,13 @@ def read_tree_bytes(data: bytes, source: str = "", encoding: str = "auto") -> Do
     payload, start, base = data, HEADER_SIZE, 0
     if header.is_compressed:
         payload, start, base = decompress(data, HEADER_SIZE, source), 0, HEADER_SIZE
-    if header.is_binary:
-        lexer = BinaryLexer(payload, source, header.float_size, start, base)
-    else:
-        lexer = TextLexer(payload, source, start, base, shift_jis_pairs(payload, encoding))
     registry = standard_registry()
-    doc = Document(header=header, registry=registry, source=source, error_at=lexer.error)
     try:
-        Parser(lexer, registry, doc).parse_document()
+        if header.is_binary:
+            lexer = BinaryLexer(payload, source, header.float_size, start, base)
+            doc = _parse(lexer, header, registry, source)
+        else:
+            lexer, doc = _parse_text(payload, source, start, base, header, registry, encoding)
     except RecursionError:
         raise XFileError("data nests too deeply to read", source=source) from None
     except MemoryError:

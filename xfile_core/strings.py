@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import codecs
 import copy
+import re
 
 from .errors import XFileError
 
@@ -33,28 +34,47 @@ _ALIASES = {
 }
 _LABELS = {"utf-8": "UTF-8", "shift-jis": "Shift-JIS", "windows-1252": "Windows-1252"}
 
-# A text-format name: ASCII identifier characters, and bytes of other scripts (a Shift-JIS
-# character's second byte may be any of 0x40-0xFC, '{' and '\\' included). Shared by the
-# lexer and the writer so whatever one writes the other reads.
+# A text-format name: ASCII identifier characters, and bytes of other scripts. In Shift-JIS
+# text a character's second byte may be any of 0x40-0xFC, '{' and '\\' included (NAME_BYTES);
+# in other text a byte 0x80-0xFF never pairs with the next one (SINGLE_BYTE_NAME_BYTES), and
+# the '}' after the UTF-8 of 'い' (E3 81 84) closes its reference. Shared by the lexer and the
+# writer so whatever one writes the other reads (``shift_jis_pairs`` chooses per file).
 _PAIR = rb"[\x81-\x9f\xe0-\xfc][\x40-\x7e\x80-\xfc]"
 NAME_BYTES = rb"(?:[A-Za-z0-9_]|" + _PAIR + rb"|[\x80-\xff])(?:[A-Za-z0-9_\-.]|" + _PAIR + rb"|[\x80-\xff])*"
-# The same for text that is not Shift-JIS: there a byte 0x80-0xFF never pairs with the next
-# one, and the '}' after the UTF-8 of 'い' (E3 81 84) closes its reference.
 SINGLE_BYTE_NAME_BYTES = rb"(?:[A-Za-z0-9_]|[\x80-\xff])(?:[A-Za-z0-9_\-.]|[\x80-\xff])*"
+_HIGH_RUN = re.compile(rb"[\x80-\xff]+")
+
+
+def is_utf8(raw: bytes) -> bool:
+    """Whether ``raw`` is valid UTF-8."""
+    try:
+        raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
 
 
 def shift_jis_pairs(data: bytes, encoding: str) -> bool:
     """Whether names in ``data`` may hold Shift-JIS pairs (a second byte such as '}' or '{'):
-    when the encoding says Shift-JIS, or when the non-ASCII text is not UTF-8. Where tokens
-    end is a matter of the bytes, not of how names are then decoded: a Shift-JIS file read
-    as Windows-1252 still pairs its bytes."""
-    if normalize(encoding) == "shift-jis":
-        return True
+    the first guess of the reader, which tries the other way when this one does not parse.
+
+    Shift-JIS chosen: yes; Windows-1252 chosen: no (its 'é' before '}' ends the name). Auto
+    and UTF-8 (whose names that are not UTF-8 are read as auto): yes when some run of
+    non-ASCII bytes outside comments and strings is not UTF-8 (a Shift-JIS character with an
+    ASCII second byte ends such a run early). Comments and strings do not count: a
+    Windows-1252 '©' in a comment, or a path in a string, says nothing about the names, and
+    no pair can hide a string's closing quote."""
+    encoding = normalize(encoding)
+    if encoding in ("shift-jis", "windows-1252"):
+        return encoding == "shift-jis"
     if data.isascii():
         return False
-    try:
-        data.decode("utf-8")
-    except UnicodeDecodeError:
+    for m in _HIGH_RUN.finditer(data):
+        if is_utf8(m.group()):
+            continue
+        line = data[data.rfind(b"\n", 0, m.start()) + 1 : m.start()]
+        if b"//" in line or b"#" in line or line.count(b'"') % 2:
+            continue  # in a comment, or inside a string
         return True
     return False
 

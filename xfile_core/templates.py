@@ -44,8 +44,8 @@ def _shape(t: Template) -> tuple:
     members = tuple((m.name.lower(), types.get(m.type.upper(), m.type.upper()),
                      tuple(str(d).lower() for d in m.dims)) for m in t.members)
     restriction = t.restriction
-    if isinstance(restriction, list):
-        restriction = tuple((n.lower(), (g or "").upper()) for n, g in restriction)
+    if isinstance(restriction, list):  # the children a template admits: a set, in any order
+        restriction = tuple(sorted((n.lower(), (g or "").upper()) for n, g in restriction))
     return (t.guid or "").upper(), members, restriction
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import tokens as T
 from .errors import XFileError
-from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES
+from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, shift_jis_pairs
 
 _GUID = re.compile(rb"<\s*([0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12})\s*>")
 # Names: ASCII identifiers, and other scripts' bytes (strings.py); each pattern that holds a
@@ -39,7 +39,9 @@ _SEPARATORS_TO_SPACE = bytes.maketrans(b";,\t\r\n", b"     ")
 _RUN_TO_SPACED = bytes(
     32 if c in b";,\t\r\n " else c if c in _RUN_BYTES else 0 for c in range(256)
 )
-_NAME_BYTES = frozenset(b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_")
+# Bytes a name may continue with after digits ('3dsBox', '3号機'): ASCII letters and other scripts.
+_NAME_BYTES = frozenset(b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_") | frozenset(
+    range(0x80, 0x100))
 _KEYWORDS = {
     "WORD",
     "DWORD",
@@ -427,8 +429,11 @@ class TextLexer:
     """Tokens from the text encoding; ``position(offset)`` gives line and column for messages."""
 
     def __init__(self, data: bytes, source: str = "", start: int = 0, base: int = 0,
-                 shift_jis: bool = True) -> None:
-        """``shift_jis``: names may hold Shift-JIS pairs (``strings.shift_jis_pairs`` decides)."""
+                 shift_jis: bool | None = None) -> None:
+        """``shift_jis``: names may hold Shift-JIS pairs (None: ``strings.shift_jis_pairs``
+        decides from the bytes, as for an Auto encoding)."""
+        if shift_jis is None:
+            shift_jis = shift_jis_pairs(data, "auto")
         self.data = data
         self._token, self._name = _TOKENS[shift_jis].match, _NAMES[shift_jis].match
         self.source = source

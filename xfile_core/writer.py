@@ -22,7 +22,7 @@ from .errors import XFileError
 from .header import FLOAT_SIZES, FORMATS, VERSIONS, Header
 from .model import Scene
 from .mszip import compress
-from .strings import NAME_BYTES, encode_document
+from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, encode_document, is_utf8
 from .templates import (
     FLOAT_TYPES,
     INT_TYPES,
@@ -39,6 +39,7 @@ __all__ = ["FORMATS", "write_atomically", "write_bytes", "write_file", "write_tr
 
 # Names as the lexer reads them (bytes of other scripts included), not starting with a digit.
 _NAME_OK = re.compile(r"(?![0-9])" + NAME_BYTES.decode("latin-1") + r"\Z")
+_SINGLE_NAME_OK = re.compile(r"(?![0-9])" + SINGLE_BYTE_NAME_BYTES.decode("latin-1") + r"\Z")
 _MAX_INDENT = 16
 # Below this many values, % formatting is fast enough and keeps fields unpadded.
 _VECTORIZE_FROM = 512
@@ -57,8 +58,14 @@ def _check_options(fmt: str, float_size: int) -> None:
 
 
 def _check_name(name: str, what: str) -> None:
-    if not _NAME_OK.match(name):
-        raise XFileError(f"{what} name {name!r} is not a valid .x identifier")
+    """A name (its bytes as Latin-1 text) must read back as one token whichever way a reader
+    splits names: bytes no reader pairs, or Shift-JIS pairs in bytes that are not UTF-8 (so
+    the reader pairs them: ``strings.shift_jis_pairs``). Names are always followed by a space."""
+    if _SINGLE_NAME_OK.match(name):
+        return
+    if _NAME_OK.match(name) and not is_utf8(name.encode("latin-1")):
+        return
+    raise XFileError(f"{what} name {name!r} is not a valid .x identifier")
 
 
 def _check_finite(values: np.ndarray, what: str) -> None:

@@ -8,8 +8,21 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
-from xfile_core import Frame, Scene, XFileError, read_bytes, read_tree_bytes, write_bytes, write_tree_bytes
+from xfile_core import (
+    Animation,
+    AnimationKey,
+    AnimationSet,
+    Frame,
+    Scene,
+    XFileError,
+    read_bytes,
+    read_tree_bytes,
+    write_bytes,
+    write_tree_bytes,
+)
 from xfile_core.strings import XString, decode_bytes, decodings, detect, raw_bytes
 
 HEADER = b"xof 0303txt 0032\n"
@@ -135,9 +148,12 @@ def test_corpus_file_with_a_windows_1252_path_decodes_it():
 @pytest.mark.parametrize("name", ["い", "ない", "はい", "アイ", "長い名前"])
 def test_utf8_name_ending_in_a_shift_jis_lead_byte_closes_its_reference(name):
     """The UTF-8 of 'い' (E3 81 84) ends in a byte that leads a Shift-JIS pair, and '}' may
-    follow it as a pair's second byte: in a UTF-8 file it is the '}' closing the reference."""
-    for sep in ("", " "):
-        data = HEADER + f"Frame {name} {{}}\nAnimationSet {{ Animation {{ {{{name}{sep}}} }} }}\n".encode()
+    follow it as a pair's second byte: in a UTF-8 file it is the '}' closing the reference.
+    With and without a space, on the whole-file path and (a '#' comment sends the file there)
+    the token-by-token one, and with a Windows-1252 byte in a comment."""
+    for sep, extra in (("", b""), (" ", b""), ("", b"# comment\n"), ("", b"// (c) 2004 \xa9\n")):
+        body = f"Frame {name} {{}}\nAnimationSet {{ Animation {{ {{{name}{sep}}} }} }}\n"
+        data = HEADER + extra + body.encode()
         doc = read_tree_bytes(data)
         anim = doc.objects[1].children[0]
         assert [c.name for c in anim.children] == [name]
@@ -145,3 +161,46 @@ def test_utf8_name_ending_in_a_shift_jis_lead_byte_closes_its_reference(name):
     # The same name in a Shift-JIS file still reads, with its pairs.
     sjis = HEADER + f"Frame {name}ボ {{}}\nAnimationSet {{ Animation {{ {{{name}ボ}} }} }}\n".encode("cp932")
     assert read_bytes(sjis).animation_sets[0].animations[0].target == name + "ボ"
+
+
+def test_windows_1252_name_before_a_brace_reads_in_every_encoding_but_shift_jis():
+    """'é' (0xE9) before '}' looks like a Shift-JIS character to the first guess; the reader
+    then reads the names the other way."""
+    data = HEADER + b"Frame Caf\xe9 {}\nAnimationSet { Animation { {Caf\xe9} } }\n"
+    for encoding in ("auto", "windows-1252", "utf-8"):
+        assert read_bytes(data, encoding=encoding).animation_sets[0].animations[0].target == "Café"
+
+
+def test_shift_jis_file_read_with_another_encoding_still_splits_its_names_by_pairs():
+    assert read_bytes(_sjis_file(), encoding="windows-1252").frames[0].name.raw == FRAME_SJIS
+
+
+@pytest.mark.parametrize("extra", [b"", b"# comment\n"])
+def test_digit_led_name_in_another_script_on_both_lexer_paths(extra):
+    data = HEADER + extra + "Frame 3号機 {}\n".encode()
+    assert read_bytes(data).frames[0].name == "3号機"
+
+
+@pytest.mark.parametrize("name", ["い}", "い{x", "い~", "い@"])
+def test_writer_refuses_a_name_a_reader_would_split(name):
+    scene = Scene(frames=[Frame(name=name)])
+    with pytest.raises(XFileError, match=r"is not a valid \.x identifier"):
+        write_bytes(scene, "txt", 32, "utf-8")
+
+
+_SCRIPTS = "abcXYZ_09いなアイ長名機ボソ３éüßÅ中文字한국"
+
+
+@given(st.text(alphabet=_SCRIPTS, min_size=1, max_size=8).filter(lambda n: not n[0].isdigit()),
+       st.sampled_from(["utf-8", "shift-jis"]))
+def test_any_name_written_reads_back_and_references_resolve(name, encoding):
+    try:
+        name.encode("cp932" if encoding == "shift-jis" else "utf-8")
+    except UnicodeEncodeError:
+        return
+    scene = Scene(frames=[Frame(name=name)])
+    scene.animation_sets.append(AnimationSet(name="S", animations=[Animation(target=name, keys=[
+        AnimationKey(2, np.array([0, 10]), np.zeros((2, 3)))])]))
+    back = read_bytes(write_bytes(scene, "txt", 32, encoding))
+    assert back.frames[0].name == name
+    assert back.animation_sets[0].animations[0].target == name
