@@ -239,7 +239,7 @@ def output_path(src: Path, to: str, out_dir: Path | None, fmt: str, root: Path |
     """Where ``src`` goes for target extension ``to``.
 
     The stem keeps its case and the extension is lower case. A ``.x`` beside an input
-    ``.x`` (any case) is called ``STEM.FORMAT.x``; an encoding already in a ``.x`` stem is
+    ``.x`` (any case) or entity ``.fpe`` is called ``STEM.FORMAT.x``; an encoding already in a ``.x`` stem is
     replaced rather than repeated. ``root``: the folder argument ``src`` was found under,
     whose sub-folders are kept below ``out_dir``.
     """
@@ -253,7 +253,8 @@ def output_path(src: Path, to: str, out_dir: Path | None, fmt: str, root: Path |
         if root is not None:
             with contextlib.suppress(ValueError):
                 folder = out_dir / src.parent.relative_to(root)
-    if ext == X_EXT and src.suffix.lower() == X_EXT and _same_dir(folder, src.parent):
+    # Beside its input, a .x is NAME.FORMAT.x: never the input itself, nor an entity's model.
+    if ext == X_EXT and src.suffix.lower() in (X_EXT, FPE_EXT) and _same_dir(folder, src.parent):
         return folder / f"{stem}.{fmt}{X_EXT}"
     return folder / (stem + ext)
 
@@ -529,6 +530,8 @@ def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import
             raise ConversionError(f"unsupported extension {ext or '(none)'}")
     if _key(src) == _key(dst):
         raise ConversionError("the output would replace the input")
+    if s_ext == FPE_EXT and _key(dst) == _entity_model_key(src):
+        raise ConversionError(f"the output would replace the entity's model {dst}")
     dst.parent.mkdir(parents=True, exist_ok=True)
     from .xfile_core import XFileError
 
@@ -543,6 +546,18 @@ def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import
         raise ConversionError(str(e)) from e
     except RuntimeError as e:  # a Blender operator failed; its report is the message
         raise ConversionError(str(e).strip().replace("\n", " ")) from e
+
+
+def _entity_model_key(src: Path) -> str | None:
+    """The file key of the model an entity names, when it can be found."""
+    from .importer.fpe import find_model, read_entity
+    from .xfile_core import XFileError
+
+    try:
+        name = read_entity(str(src)).get("model")
+        return _key(Path(find_model(str(src), name))) if name else None
+    except (OSError, XFileError):
+        return None
 
 
 def tree_counts(objects) -> dict[str, int]:

@@ -158,10 +158,12 @@ def _start(verbose: bool, blender: str | None) -> tuple[_Worker | None, str]:
 
 
 def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float | None = None,
-           blender: str | None = None, broken: list[str] | None = None) -> None:
-    """Convert tasks in one worker until none are left. ``broken`` (shared by the threads):
-    once no worker would start, the reason, and the other files fail with it at once."""
-    broken = [] if broken is None else broken
+           blender: str | None = None, state: dict | None = None) -> None:
+    """Convert tasks in one worker until none are left. ``state`` (shared by the threads):
+    ``started`` once any worker did; ``broken``, the reason no worker would start before
+    any did (a Blender without the extension): the other files then fail with it at once,
+    while a worker that will not start again after a crash is tried again for the next file."""
+    state = {"started": False, "broken": ""} if state is None else state
     worker: _Worker | None = None
     while True:
         try:
@@ -169,14 +171,16 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         except queue.Empty:
             break
         if worker is None:
-            if broken:
-                out.put(Record(task.src, task.dst, "failed", broken[0]))
+            if state["broken"]:
+                out.put(Record(task.src, task.dst, "failed", state["broken"]))
                 continue
             worker, why = _start(verbose, blender)
             if worker is None:
-                broken.append(why)
+                if not state["started"]:
+                    state["broken"] = why
                 out.put(Record(task.src, task.dst, "failed", why))
                 continue
+            state["started"] = True
         # --timeout: a watchdog kills a worker that takes too long; it is then replaced like a crash.
         watchdog = threading.Timer(timeout, worker.proc.kill) if timeout else None
         if watchdog is not None:
@@ -209,8 +213,8 @@ def run_pool(tasks: list[Task], jobs: int, verbose: bool = False, timeout: float
     for t in tasks:
         todo.put(t)
     out: queue.Queue = queue.Queue()
-    broken: list[str] = []
-    args = (todo, out, verbose, timeout, blender, broken)
+    state = {"started": False, "broken": ""}
+    args = (todo, out, verbose, timeout, blender, state)
     threads = [threading.Thread(target=_serve, args=args, daemon=True) for _ in range(min(jobs, len(tasks)))]
     for th in threads:
         th.start()

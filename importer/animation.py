@@ -499,7 +499,10 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             else:
                 build.warn(f"{label}: the frame has no object (frames without meshes are not kept); skipped")
                 continue
-            targets.append((anim, frame, idb, prefix, group, left, right, label))
+            # Kept entries (key types, options, custom data) go by the name the exporter finds
+            # again: a bone's Blender name (cut at 63 bytes), else the frame's name.
+            key = group if prefix else str(anim.target)
+            targets.append((anim, frame, idb, prefix, group, left, right, key, label))
         groups, key_tracks = group_animations([(t[0], t[1].matrix) for t in targets])
         for target, (by_type, notes) in zip(targets, key_tracks, strict=True):
             for note in notes:
@@ -533,16 +536,17 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             dense, added, loc, quat, scale = densified_channels(basis_at, times, size, tol, arc_max)
             for row, k in enumerate(members):
                 anim, _frame, idb, prefix, group = targets[k][:5]
+                key = targets[k][7]
                 tr = tracks.setdefault(id(idb), _Track(idb))
                 # Keys at times this animation lacks are the engines' motion too, but not the file's.
                 mine = added | ~np.isin(dense, owns[row])
                 tr.channels.append(_Channel(prefix, group, dense * rate, mine, loc[row], quat[row],
                                             scale[row], anim.open_closed == 0))
-                tr.keys[target_key(anim.target)] = key_types_read(anim)
+                tr.keys[target_key(key)] = key_types_read(anim)
                 if anim.extras:
-                    tr.extras[str(anim.target)] = anim.extras
+                    tr.extras[key] = anim.extras
                 if anim.open_closed is not None or anim.position_quality is not None:
-                    tr.options[target_key(anim.target)] = [-1 if v is None else int(v)
+                    tr.options[target_key(key)] = [-1 if v is None else int(v)
                                                for v in (anim.open_closed, anim.position_quality)]
         if not tracks:
             lost = " (its custom data objects are not kept)" if aset.extras else ""

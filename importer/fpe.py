@@ -164,6 +164,11 @@ def _apply_skin(build: ImportBuild, ent: Entity, materials: list[bpy.types.Mater
     return bpy.path.abspath(image.filepath)
 
 
+# The inputs a map a field names drives, as kinds a guessed map must then leave alone: a
+# packed surface map gives roughness (what gloss would) and metalness.
+_FILLS = {fpe_maps.SURFACE: (fpe_maps.SURFACE, fpe_maps.GLOSS, fpe_maps.METALLIC)}
+
+
 def _apply_maps(build: ImportBuild, ent: Entity, materials: list[bpy.types.Material],
                 finder: textures.TextureFinder, cache: textures.TextureCache) -> list[str]:
     """The other maps of the entity (:mod:`..fpe_maps`) on its materials; one "kind file"
@@ -197,12 +202,12 @@ def _apply_maps(build: ImportBuild, ent: Entity, materials: list[bpy.types.Mater
         wired = 0
         for index, mat in targets:
             if material_maps.wire(mat, ref.kind, image) is None:
-                build.warn(f"entity '{ent.name}': material '{mat.name}' has no Principled BSDF node; "
-                           f"its {fpe_maps.LABELS[ref.kind]} map is not added")
+                build.warn(f"entity '{ent.name}': material '{mat.name}' has no Principled BSDF linked to "
+                           f"its Material Output; its {fpe_maps.LABELS[ref.kind]} map is not added")
                 continue
             wired += 1
             if not ref.derived:
-                filled.add((ref.kind, index))
+                filled.update((kind, index) for kind in _FILLS.get(ref.kind, (ref.kind,)))
         if wired:
             what = f"{fpe_maps.LABELS[ref.kind]} {os.path.basename(bpy.path.abspath(image.filepath))}"
             found.append(what + (f" ({ref.source})" if ref.derived else ""))

@@ -32,8 +32,8 @@ def node_name(kind: str) -> str:
 
 def wire(mat: bpy.types.Material, kind: str, image: bpy.types.Image) -> bpy.types.ShaderNodeTexImage | None:
     """Put ``image`` into ``mat`` as a map of ``kind``; returns its Image Texture node, or None
-    when the material has no Principled BSDF to wire it to (the wrapper would add a second one
-    that nothing renders)."""
+    when no Principled BSDF is linked to the material's output (Blender's wrapper would add a
+    second one that nothing renders)."""
     if mat.node_tree is None or PrincipledBSDFWrapper(mat, is_readonly=True).node_principled_bsdf is None:
         return None
     if kind in _DATA and not image.colorspace_settings.is_data:

@@ -197,3 +197,13 @@ def test_an_entity_bank_converts_as_the_game_shows_it(repo_root, xdir):
     assert "ai_5_D2.dds" in one.read_text()
     proc = x_convert(repo_root, "-o", xdir / "back.fpe", one)
     assert proc.returncode == 1 and "entities (.fpe) are read, not written" in proc.stderr
+    # Beside the entity its .x is NAME.FORMAT.x, and never the entity's own model.
+    model = bank / "characters" / "AI.X"
+    before = model.read_bytes()
+    entity = bank / "characters" / "AI (Pistol).fpe"
+    proc = x_convert(repo_root, "--format", "bin", entity)
+    assert proc.returncode == 0, proc.stderr
+    assert (bank / "characters" / "AI (Pistol).bin.x").read_bytes()[:16] == b"xof 0303bin 0032"
+    proc = x_convert(repo_root, "--overwrite", "-o", model, entity)
+    assert proc.returncode == 1 and f"the output would replace the entity's model {model}" in proc.stderr
+    assert model.read_bytes() == before

@@ -383,3 +383,22 @@ def test_a_material_without_principled_bsdf_gets_no_map(addon, clean_scene, xdir
     image = bpy.data.images.load(str(write_dds(xdir / "n.dds")))
     assert maps.wire(mat, "normal", image) is None
     assert sorted(n.bl_idname for n in mat.node_tree.nodes) == before
+
+
+def test_a_surface_map_field_leaves_roughness_and_metalness_to_itself(addon, clean_scene, xdir):
+    folder = xdir / "pbr"
+    write_x(folder, CRATE.replace("crate_d.tga", "crate_color.tga"), "crate.x")
+    for name in ("crate_color.dds", "crate_gloss.dds", "crate_metalness.dds", "mysurface.dds"):
+        write_dds(folder / name)
+    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_color.tga\n"
+                                      "surfacemap0 = mysurface.dds\n"
+                                      "effect = effectbank\\reloaded\\apbr_basic.fx\n")
+    result = import_entity(addon, folder / "Crate.fpe")
+    mat = result.objects[0].material_slots[0].material
+    assert "x_fpe_gloss" not in mat.node_tree.nodes and "x_fpe_metallic" not in mat.node_tree.nodes
+    surface = _map_node(mat, "surface")
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    for socket in ("Roughness", "Metallic"):
+        (link,) = bsdf.inputs[socket].links
+        assert link.from_node == surface.outputs["Color"].links[0].to_node  # the Separate Color
+    assert "gloss" not in result.infos[-1] and "metalness" not in result.infos[-1]

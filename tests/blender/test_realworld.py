@@ -347,6 +347,32 @@ def test_animated_frame_with_a_name_longer_than_a_property_key(addon, clean_scen
     assert key.members["keyType"] == 2  # the file's position keys, from x_keys under the long name
 
 
+def test_animated_bone_with_a_name_longer_than_blender_keeps_keys_it_had(addon, clean_scene, xdir):
+    """Bone names are cut at 63 bytes; what the importer keeps per animated frame (the key
+    types the file had, its custom data) is found again under the cut name."""
+    rig = (HEADER + b"""template LinkInfo { <11111111-0000-0000-0000-000000000011> STRING link; DWORD flags; }
+Frame Root { FrameTransformMatrix { 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1;; }
+ Frame BONE { FrameTransformMatrix { 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,1,0,1;; } }
+ Frame Skin { Mesh M { """ + TRI + b"""
+  SkinWeights { "BONE"; 3; 0,1,2; 1.0,1.0,1.0; 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,-1,0,1;; } } }
+}
+AnimationSet Move { Animation { {BONE} LinkInfo { "bone_track"; 2; }
+ AnimationKey { 2; 2; 0;3;0,1,0;;, 100;3;0,2,0;;; } } }
+""").replace(b"BONE", LONG.encode("utf-8"))
+    src = xdir / "longbone.x"
+    src.write_bytes(rig)
+    _import(addon, src)
+    out = xdir / "longbone_out.x"
+    export(addon, out)
+    doc = _tree(addon, out)
+    anim = next(a for s in doc.objects if s.template == "AnimationSet" for a in s.children
+                if getattr(a, "template", "") == "Animation")
+    kinds = [c.members["keyType"] for c in anim.children if getattr(c, "template", "") == "AnimationKey"]
+    assert kinds == [2]  # the file's position keys only, not rotation and scale too
+    assert [c.members["link"] for c in anim.children if getattr(c, "template", "") == "LinkInfo"] == [
+        "bone_track"]
+
+
 def test_the_same_file_imported_twice_keeps_each_copys_animation_data(addon, clean_scene, xdir):
     src = xdir / "animcustom.x"
     src.write_bytes(ANIMATED_CUSTOM)
