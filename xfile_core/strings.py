@@ -47,11 +47,7 @@ _HIGH_RUN = re.compile(rb"[\x80-\xff]+")
 
 def is_utf8(raw: bytes) -> bool:
     """Whether ``raw`` is valid UTF-8."""
-    try:
-        raw.decode("utf-8")
-    except UnicodeDecodeError:
-        return False
-    return True
+    return _try(raw, "utf-8") is not None
 
 
 def shift_jis_pairs(data: bytes, encoding: str) -> bool:
