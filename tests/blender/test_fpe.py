@@ -306,15 +306,23 @@ Frame Crate {{ Mesh {{ {TRI} MeshMaterialList {{ 1; 1; 0;;
 """
 
 
+def _crate_entity(addon, folder: Path, fields: str, images: tuple[str, ...], model: str = CRATE):
+    """``crate.x`` (one material) in ``folder`` with 1x1 DDS ``images`` beside it and
+    ``Crate.fpe`` holding ``fields``, imported; returns the result and the model's material."""
+    write_x(folder, model, "crate.x")
+    for name in images:
+        write_dds(folder / name)
+    (folder / "Crate.fpe").write_text(fields)
+    result = import_entity(addon, folder / "Crate.fpe")
+    return result, result.objects[0].material_slots[0].material
+
+
 def test_gameguru_maps_found_from_the_skins_name(addon, clean_scene, xdir):
     folder = xdir / "entitybank" / "user"
-    write_x(folder, CRATE, "crate.x")
-    for name in ("crate_d.dds", "crate_normal.dds", "crate_i.dds", "crate_ao.dds"):
-        write_dds(folder / name)
-    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_d.tga\n"
-                                      "effect = effectbank\\reloaded\\entity_basic.fx\n")
-    result = import_entity(addon, folder / "Crate.fpe")
-    mat = result.objects[0].material_slots[0].material
+    result, mat = _crate_entity(
+        addon, folder, "model = crate.x\ntextured = crate_d.tga\n"
+                       "effect = effectbank\\reloaded\\entity_basic.fx\n",
+        ("crate_d.dds", "crate_normal.dds", "crate_i.dds", "crate_ao.dds"))
     assert image_path(_map_node(mat, "normal").image) == folder / "crate_normal.dds"  # _n missing: _normal
     emission = _map_node(mat, "emission")
     assert _feeds(emission, 1) == {"ShaderNodeBsdfPrincipled:Emission Color"}
@@ -327,14 +335,11 @@ def test_gameguru_maps_found_from_the_skins_name(addon, clean_scene, xdir):
 
 def test_gameguru_max_fields_name_maps_per_material(addon, clean_scene, xdir):
     folder = xdir / "max"
-    write_x(folder, CRATE, "crate.x")
-    for name in ("crate_d.dds", "wood_n.dds", "wood_surface.dds", "crate_alt.dds"):
-        write_dds(folder / name)
-    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_d.tga\ntexturealtd = crate_alt.tga\n"
-                                      "normalmap0 = wood_n.dds\nsurfacemap0 = wood_surface.dds\n"
-                                      "emissivemap1 = glow.dds\nocclusionmap0 = gone.dds\n")
-    result = import_entity(addon, folder / "Crate.fpe")
-    mat = result.objects[0].material_slots[0].material
+    result, mat = _crate_entity(
+        addon, folder, "model = crate.x\ntextured = crate_d.tga\ntexturealtd = crate_alt.tga\n"
+                       "normalmap0 = wood_n.dds\nsurfacemap0 = wood_surface.dds\n"
+                       "emissivemap1 = glow.dds\nocclusionmap0 = gone.dds\n",
+        ("crate_d.dds", "wood_n.dds", "wood_surface.dds", "crate_alt.dds"))
     assert image_path(_map_node(mat, "normal").image) == folder / "wood_n.dds"
     surface = _map_node(mat, "surface")
     assert {"ShaderNodeBsdfPrincipled:Roughness", "ShaderNodeBsdfPrincipled:Metallic"} <= _feeds(surface)
@@ -353,13 +358,10 @@ def test_gameguru_max_fields_name_maps_per_material(addon, clean_scene, xdir):
 
 def test_a_map_a_field_names_wins_over_the_one_the_skins_name_suggests(addon, clean_scene, xdir):
     folder = xdir / "both"
-    write_x(folder, CRATE, "crate.x")
-    for name in ("crate_d.dds", "crate_n.dds", "crate_s.dds", "wood_n.dds"):
-        write_dds(folder / name)
-    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_d.tga\nnormalmap0 = wood_n.dds\n"
-                                      "effect = effectbank\\reloaded\\entity_basic.fx\n")
-    result = import_entity(addon, folder / "Crate.fpe")
-    mat = result.objects[0].material_slots[0].material
+    result, mat = _crate_entity(
+        addon, folder, "model = crate.x\ntextured = crate_d.tga\nnormalmap0 = wood_n.dds\n"
+                       "effect = effectbank\\reloaded\\entity_basic.fx\n",
+        ("crate_d.dds", "crate_n.dds", "crate_s.dds", "wood_n.dds"))
     assert image_path(_map_node(mat, "normal").image) == folder / "wood_n.dds"
     assert image_path(_map_node(mat, "specular").image) == folder / "crate_s.dds"  # no field for it
     line = result.infos[-1]
@@ -387,14 +389,11 @@ def test_a_material_without_principled_bsdf_gets_no_map(addon, clean_scene, xdir
 
 def test_a_surface_map_field_leaves_roughness_and_metalness_to_itself(addon, clean_scene, xdir):
     folder = xdir / "pbr"
-    write_x(folder, CRATE.replace("crate_d.tga", "crate_color.tga"), "crate.x")
-    for name in ("crate_color.dds", "crate_gloss.dds", "crate_metalness.dds", "mysurface.dds"):
-        write_dds(folder / name)
-    (folder / "Crate.fpe").write_text("model = crate.x\ntextured = crate_color.tga\n"
-                                      "surfacemap0 = mysurface.dds\n"
-                                      "effect = effectbank\\reloaded\\apbr_basic.fx\n")
-    result = import_entity(addon, folder / "Crate.fpe")
-    mat = result.objects[0].material_slots[0].material
+    result, mat = _crate_entity(
+        addon, folder, "model = crate.x\ntextured = crate_color.tga\nsurfacemap0 = mysurface.dds\n"
+                       "effect = effectbank\\reloaded\\apbr_basic.fx\n",
+        ("crate_color.dds", "crate_gloss.dds", "crate_metalness.dds", "mysurface.dds"),
+        model=CRATE.replace("crate_d.tga", "crate_color.tga"))
     assert "x_fpe_gloss" not in mat.node_tree.nodes and "x_fpe_metallic" not in mat.node_tree.nodes
     surface = _map_node(mat, "surface")
     bsdf = mat.node_tree.nodes["Principled BSDF"]
