@@ -99,11 +99,8 @@ def keep_animation_data(build: ImportBuild, act: bpy.types.Action, by_target: di
     kept = dict(earlier.items()) if hasattr(earlier, "items") else {}
     templates = list(build.scene.templates)
     for target, objects in by_target.items():
-        holder: dict = {}
-        label = f"AnimationSet '{set_name}', animation of '{target}'"
-        _keep(build, holder, "text", objects, templates, label)
-        if "text" in holder:
-            kept[target_key(target)] = holder["text"]
+        _keep(build, kept, target_key(target), objects, templates,
+              f"AnimationSet '{set_name}', animation of '{target}'")
     if kept:
         act[ANIMATION_DATA] = kept
 
@@ -199,8 +196,7 @@ def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[T
                 decls = list(earlier.templates) + _new_templates(decls, earlier.templates)
             if _keep(build, bscene, DATA, objects, decls, "the file's top level"):
                 bscene[LEADING] = lead
-    custom = [t for t in templates if t.name.lower() not in _STANDARD]
-    if custom:
+    if any(t.name.lower() not in _STANDARD for t in templates):
         # The earlier declarations first: on a clash they stay (the data kept with them needs them).
         earlier_decls = list(kept_templates.templates) if kept_templates is not None else []
         decls = earlier_decls + _new_templates(templates, earlier_decls)
