@@ -50,10 +50,9 @@ LABELS = {BASE_COLOR: "base colour", ALT_BASE_COLOR: "alternate base colour", NO
           SPECULAR: "specular", EMISSION: "illumination", OCCLUSION: "occlusion",
           METALLIC: "metalness", GLOSS: "gloss", SURFACE: "surface", DISPLACEMENT: "displacement"}
 
-_PER_MATERIAL = re.compile(r"(basecolormap|normalmap|surfacemap|emissivemap|occlusionmap|displacementmap)"
-                           r"(\d+)$", re.IGNORECASE)
 _FIELD_KINDS = {"basecolormap": BASE_COLOR, "normalmap": NORMAL, "surfacemap": SURFACE,
                 "emissivemap": EMISSION, "occlusionmap": OCCLUSION, "displacementmap": DISPLACEMENT}
+_PER_MATERIAL = re.compile("(" + "|".join(_FIELD_KINDS) + r")(\d+)$", re.IGNORECASE)
 # FPS Creator: the maps each stock effect loads besides the diffuse (any other effect: all three).
 _FPSC_EFFECT_MAPS = {"bumpent.fx": (NORMAL,), "bumpbone.fx": (NORMAL, SPECULAR),
                      "illuminationent.fx": (EMISSION,)}
