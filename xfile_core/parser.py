@@ -28,7 +28,8 @@ from .templates import (
     Template,
     TemplateRegistry,
 )
-from .text_lexer import TextLexer, strict_numbers
+from .text_lexer import TextLexer
+from .text_numbers import strict_numbers
 from .tree import DataObject, Document, Reference, Rows
 
 

@@ -12,6 +12,7 @@ import pytest
 
 from xfile_core import XFileError, read_tree_bytes
 from xfile_core import text_lexer as TL
+from xfile_core import text_numbers as TN
 from xfile_core.tree import Rows
 
 MESH = b"""xof 0303txt 0032
@@ -107,16 +108,16 @@ def test_fixed_point_is_bit_identical_to_float_parsing():
     rng = np.random.default_rng(7)
     values = np.concatenate([rng.uniform(-1000, 1000, 5000), [0.0, -0.0, 1e-6, -1e-6]])
     text = b" ".join(b"%.6f" % v for v in values) + b" "
-    fixed = TL._fixed_point(text)
+    fixed = TN.fixed_point(text)
     plain = np.fromstring(text, dtype=np.float64, sep=" ")
     assert fixed is not None and fixed.tobytes() == plain.tobytes()
     lead = b"12 -0 " + text  # integers before the decimals stay unscaled
-    assert TL._fixed_point(lead).tobytes() == np.fromstring(lead, dtype=np.float64, sep=" ").tobytes()
-    spaced = TL._spaced_values(b"3 0.500000 7 -0.000000 -2.250000")
+    assert TN.fixed_point(lead).tobytes() == np.fromstring(lead, dtype=np.float64, sep=" ").tobytes()
+    spaced = TN.spaced_values(b"3 0.500000 7 -0.000000 -2.250000")
     assert spaced[0].tolist() == [3.0, 0.5, 7.0, -0.0, -2.25] and np.signbit(spaced[0][3])
     assert spaced[1].tolist() == [0, 2, 11, 13, 23]
 
 
 @pytest.mark.parametrize("text", [b"1.5 2.25 ", b"1.500000 2.5 ", b"1.500000e3 ", b"1.500000 5. "])
 def test_fixed_point_refuses_what_it_cannot_read_exactly(text):
-    assert TL._fixed_point(text) is None
+    assert TN.fixed_point(text) is None
