@@ -11,6 +11,7 @@ Object nesting uses an explicit stack, so deep files cannot overflow Python's.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -70,15 +71,24 @@ class _Owner:
 # How parse_members reads a member: the common scalar cases inline, the rest by method.
 _INT, _FLOAT, _OTHER = 0, 1, 2
 _UNSET = object()
+# Values a count may claim beyond the bytes left: VOID members and empty strings take none.
+_SLACK = 1024
+_SKIPPED_NAMED = 20  # undeclared templates named in a warning each
 
 
-def _flat_spec(template: Template) -> tuple[tuple, int] | None:
-    """((name, code, sub-spec), ...) and the count of numbers, for a struct of numbers only."""
+def _flat_spec(template: Template, cache: dict) -> tuple[tuple, int] | None:
+    """((name, code, sub-spec), ...) and the count of numbers, for a struct of numbers only.
+
+    ``cache`` holds each template's answer by id: a template that uses another twice, nested
+    to any depth, costs one visit per template, not one per leaf of its expansion."""
+    key = id(template)
+    if key in cache:
+        return cache[key]
     spec = []
     width = 0
     for m in template.members:
         if m.dims:
-            return None
+            break
         if m.type in INT_TYPES:
             spec.append((m.name, _INT, None))
             width += 1
@@ -86,14 +96,34 @@ def _flat_spec(template: Template) -> tuple[tuple, int] | None:
             spec.append((m.name, _FLOAT, None))
             width += 1
         elif m.ref is not None:
-            sub = _flat_spec(m.ref)
+            sub = _flat_spec(m.ref, cache)
             if sub is None:
-                return None
+                break
             spec.append((m.name, _OTHER, sub[0]))
             width += sub[1]
         else:
-            return None
-    return (tuple(spec), width) if width else None
+            break
+    else:
+        cache[key] = (tuple(spec), width) if width else None
+        return cache[key]
+    cache[key] = None
+    return None
+
+
+def _leaves(template: Template, cache: dict) -> int:
+    """How many values a struct of ``template`` holds, leaving out its variable arrays (each is
+    checked against the data when its size is read)."""
+    key = id(template)
+    count = cache.get(key)
+    if count is None:
+        count = 0
+        for m in template.members:
+            if any(isinstance(d, str) for d in m.dims):
+                continue
+            each = _leaves(m.ref, cache) if m.ref is not None else 1
+            count += each * math.prod(m.dims)
+        cache[key] = count
+    return count
 
 
 def _build(spec: tuple, numbers: list, i: int) -> tuple[dict, int]:
@@ -120,14 +150,17 @@ class Parser:
             self.tok = lexer.next()
         self.buf: np.ndarray = np.zeros(0)
         self.bufpos = 0
-        self.segments: list[np.ndarray] = []
+        self.segments: deque[np.ndarray] = deque()
+        self.queued = 0  # how many numbers the segments hold
         self.buf_offset = 0
         self._layouts: dict[int, _Layout | None] = {}
+        self._leaves: dict[int, int] = {}  # id(template) -> values a struct of it holds
         self._plans: dict[int, tuple] = {}  # id(template) -> ((name, code, member), ...)
         self._flat: dict[int, tuple | None] = {}  # id(template) -> (_flat_spec, width) or None
         self._by_name: dict[str, Template | None] = {}  # template name as written -> registry entry
         self._number_run = getattr(lexer, "number_run", None)
         self.skipped: dict[str, tuple[int, int]] = {}  # undeclared template -> (first offset, count)
+        self._stray: list[int] | None = None  # [first offset, count] of '}' at the top level
 
     # -- tokens ---------------------------------------------------------------------------
     def error(self, message: str, offset: int | None = None) -> XFileError:
@@ -164,22 +197,32 @@ class Parser:
                 self.buf, self.bufpos = first, 0
                 return
             if len(first):
-                self.segments.append(first)
+                self._queue(first)
         while self.tok[0] == T.NUMBERS:
             if len(self.tok[1]):
-                self.segments.append(self.tok[1])
+                self._queue(self.tok[1])
             if run is not None:
-                self.segments.extend(run())
+                for segment in run():
+                    self._queue(segment)
             self.tok = self.lex.next()
             self.skip_separators()
         self._next_segment()
 
+    def _queue(self, segment: np.ndarray) -> None:
+        self.segments.append(segment)
+        self.queued += len(segment)
+
+    def _pop_segment(self) -> np.ndarray:
+        segment = self.segments.popleft()
+        self.queued -= len(segment)
+        return segment
+
     def _next_segment(self) -> None:
-        self.buf = self.segments.pop(0) if self.segments else np.zeros(0)
+        self.buf = self._pop_segment() if self.segments else np.zeros(0)
         self.bufpos = 0
 
     def numbers_left(self) -> int:
-        return len(self.buf) - self.bufpos + sum(len(s) for s in self.segments)
+        return len(self.buf) - self.bufpos + self.queued
 
     def contiguous(self, n: int) -> np.ndarray:
         """At least ``n`` upcoming numbers as one array when that many follow, else all that follow."""
@@ -192,7 +235,7 @@ class Parser:
             parts = [self.buf[self.bufpos :]]
             have = len(parts[0])
             while self.segments and have < n:
-                seg = self.segments.pop(0)
+                seg = self._pop_segment()
                 parts.append(seg)
                 have += len(seg)
             if all(p.dtype.kind in "iu" for p in parts):
@@ -305,7 +348,7 @@ class Parser:
     def parse_members(self, template: Template, owner) -> dict[str, Any]:
         flat = self._flat.get(id(template), _UNSET)
         if flat is _UNSET:
-            flat = self._flat[id(template)] = _flat_spec(template)
+            flat = _flat_spec(template, self._flat)
         if flat is not None:
             # Only numbers (Material, ColorRGBA, Header, AnimationOptions): one slice to Python
             # numbers, then the dicts; anything unusual (NaN counts, a run that ends early)
@@ -404,14 +447,21 @@ class Parser:
             return [self.take_string(what) for _ in range(n)]
         layout = self.layout(member.ref)
         if layout is None:
-            self._check_count(n, what)
+            self._check_count(n, what, max(1, _leaves(member.ref, self._leaves)))
             return [self.parse_members(member.ref, what) for _ in range(n)]
         return self._rows(member.ref, layout, n, what)
 
-    def _check_count(self, n: int, what: str) -> None:
+    def _check_count(self, n: int, what: str, each: int = 1) -> None:
+        """Refuse ``n`` elements of ``each`` values that the bytes left cannot hold (every value
+        takes a byte at least), before anything is allocated or parsed for them."""
         remaining = len(self.lex.data) - self.lex.pos + 1
-        if n > remaining:
-            raise self.error(f"count {n} for {what} is larger than the {remaining} bytes that remain")
+        if n * each > remaining + _SLACK:
+            raise self.error(
+                f"count {n} for {what} is larger than the {remaining} bytes that remain"
+                if each == 1
+                else f"count {n} for {what} needs {n * each} values, more than the {remaining} bytes "
+                "that remain"
+            )
 
     def _rows(self, template: Template, layout: _Layout, n: int, what: str) -> Rows:
         if n == 0:
@@ -419,17 +469,28 @@ class Parser:
         if layout.count_at is None:
             width = layout.prefix + layout.suffix
             return Rows.of_width(template.name, self.take(n * width, what), width)
+        least = n * (layout.prefix + layout.suffix)
+        self.contiguous(0)  # queues every number that follows
+        if least > self.numbers_left():
+            raise self.error(
+                f"the {n} elements of {what} need {least} numbers at least, "
+                f"only {self.numbers_left()} follow",
+                self.buf_offset,
+            )
         avail = self.contiguous(layout.prefix)
         if len(avail) < layout.prefix:
             self.take(layout.prefix, what)  # raises with the right message
         first = avail[layout.count_at]
+        if not 0 <= first < 2**53 or first != int(first):
+            raise self.error(
+                f"{what}: element 0 has a size of {first:g}, which is not a count", self.buf_offset
+            )
         width = layout.prefix + int(first) + layout.suffix
-        if first >= 0:
-            avail = self.contiguous(n * width)
-            if n * width <= len(avail):
-                counts = avail[layout.count_at : n * width : width]
-                if len(counts) == n and (counts == first).all():
-                    return Rows.of_width(template.name, self.take(n * width, what), width)
+        avail = self.contiguous(n * width)
+        if n * width <= len(avail):
+            counts = avail[layout.count_at : n * width : width]
+            if len(counts) == n and (counts == first).all():
+                return Rows.of_width(template.name, self.take(n * width, what), width)
         avail = self.contiguous(self.numbers_left())
         starts = _scan_ragged(avail.tolist(), n, layout)
         if starts is None:
@@ -438,10 +499,7 @@ class Parser:
 
     def layout(self, template: Template) -> _Layout | None:
         """The flat numeric layout of a struct, or None when it holds strings or several variable arrays."""
-        key = id(template)
-        if key not in self._layouts:
-            self._layouts[key] = _layout_of(template)
-        return self._layouts[key]
+        return _layout_of(template, self._layouts)
 
     # -- objects ---------------------------------------------------------------------------
     def parse_document(self) -> None:
@@ -455,11 +513,11 @@ class Parser:
             kind = self.tok[0]
             if not stack:
                 if kind == T.EOF_:
-                    for name, (first, count) in self.skipped.items():
-                        doc.warnings.append(
-                            self._where(first) + f"undeclared template {name!r}: "
-                            f"{count} object{'s' if count > 1 else ''} skipped"
-                        )
+                    if self._stray is not None:
+                        first, count = self._stray
+                        more = f" (and {count - 1} more)" if count > 1 else ""
+                        doc.warnings.append(self._where(first) + f"stray '}}' at top level ignored{more}")
+                    self._warn_skipped()
                     return
                 if kind == T.TEMPLATE:
                     template = self.parse_template()
@@ -469,7 +527,9 @@ class Parser:
                 elif kind == T.NAME:
                     self._start_object(stack, doc.objects)
                 elif kind == T.CBRACE:
-                    doc.warnings.append(self._where(self.tok[2]) + "stray '}' at top level ignored")
+                    if self._stray is None:
+                        self._stray = [self.tok[2], 0]
+                    self._stray[1] += 1
                     self.advance()
                 elif kind in T.SEPARATORS:
                     self.advance()
@@ -496,6 +556,22 @@ class Parser:
                 raise self.error(
                     f"expected '}}', a child object or a reference in {label}, found {T.describe(self.tok)}"
                 )
+
+    def _warn_skipped(self) -> None:
+        """One warning per undeclared template, the first few; the rest summed up in one."""
+        skipped = list(self.skipped.items())
+        for name, (first, count) in skipped[:_SKIPPED_NAMED]:
+            self.doc.warnings.append(
+                self._where(first)
+                + f"undeclared template {name!r}: {count} object{'s' if count > 1 else ''} skipped"
+            )
+        rest = skipped[_SKIPPED_NAMED:]
+        if rest:
+            objects = sum(count for _, (_, count) in rest)
+            self.doc.warnings.append(
+                self._where(rest[0][1][0])
+                + f"{len(rest)} more undeclared templates: {objects} objects skipped"
+            )
 
     def _where(self, offset: int) -> str:
         return self.lex.error("", offset).args[0]
@@ -528,6 +604,13 @@ class Parser:
             self._skip_object()
             return
         obj = DataObject(template_name, name, guid, offset=start)
+        size = _leaves(template, self._leaves)
+        if size > len(self.lex.data) - self.lex.pos + _SLACK:
+            raise self.error(
+                f"template {template_name} holds {size} values, more than the "
+                f"{len(self.lex.data) - self.lex.pos} bytes that remain",
+                start,
+            )
         obj.members = self.parse_members(template, _Owner(template_name, name))
         if (self.bufpos < len(self.buf) or self.segments) and self.numbers_left():
             raise self.error(
@@ -566,6 +649,8 @@ class Parser:
 
 def _scan_ragged(values: list, n: int, layout: _Layout) -> list[int] | None:
     """Element starts of ``n`` count-prefixed structs in ``values``; None when they do not fit."""
+    if n * (layout.prefix + layout.suffix) > len(values):
+        return None  # before the table of starts is allocated from a count the file may lie about
     starts = [0] * (n + 1)
     pos, end = 0, len(values)
     prefix, count_at, suffix = layout.prefix, layout.count_at, layout.suffix
@@ -573,14 +658,22 @@ def _scan_ragged(values: list, n: int, layout: _Layout) -> list[int] | None:
         if pos + prefix > end:
             return None
         count = values[pos + count_at]
-        if count < 0 or count != int(count):
+        if not 0 <= count < 2**53 or count != int(count):  # NaN and infinities too
             return None
         pos += prefix + int(count) + suffix
         starts[i + 1] = pos
     return starts if pos <= end else None
 
 
-def _layout_of(template: Template) -> _Layout | None:
+def _layout_of(template: Template, cache: dict) -> _Layout | None:
+    """``Parser.layout``, each template's answer kept in ``cache`` by id."""
+    key = id(template)
+    if key not in cache:
+        cache[key] = _layout_uncached(template, cache)
+    return cache[key]
+
+
+def _layout_uncached(template: Template, cache: dict) -> _Layout | None:
     prefix = suffix = 0
     count_at: int | None = None
     names: dict[str, int] = {}  # scalar member name -> flat position (only before the variable part)
@@ -588,7 +681,7 @@ def _layout_of(template: Template) -> _Layout | None:
         if member.type in STRING_TYPES or member.type == "VOID":
             return None
         if member.ref is not None:
-            sub = _layout_of(member.ref)
+            sub = _layout_of(member.ref, cache)
             if sub is None or (
                 member.dims and (sub.count_at is not None or any(isinstance(d, str) for d in member.dims))
             ):
@@ -600,7 +693,7 @@ def _layout_of(template: Template) -> _Layout | None:
                 prefix += sub.prefix
                 suffix = sub.suffix
                 continue
-            width = (sub.prefix + sub.suffix) * int(np.prod(member.dims or (1,)))
+            width = (sub.prefix + sub.suffix) * math.prod(member.dims or (1,))
         elif member.dims:
             variable = [d for d in member.dims if isinstance(d, str)]
             if variable:
@@ -608,7 +701,7 @@ def _layout_of(template: Template) -> _Layout | None:
                     return None
                 count_at = names[variable[0]]
                 continue
-            width = int(np.prod(member.dims))
+            width = math.prod(member.dims)
         else:
             width = 1
             if count_at is None:
