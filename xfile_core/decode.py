@@ -8,6 +8,8 @@ counts) is an XFileError; oddities real files carry are warnings.
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from .errors import XFileError
@@ -127,6 +129,8 @@ class Decoder:
         self.index_name: dict[str, list[DataObject]] = {}
         self.index_guid: dict[str, list[DataObject]] = {}
         self._index(doc.objects)
+        self._pools: dict[tuple, tuple[list[int], list[DataObject]]] = {}
+        self._frame_meshes: dict[int, set[int]] = {}  # id(Frame) -> ids of the meshes it holds
         self.decoded: dict[int, object] = {}  # id(DataObject) -> its typed model object
         self._warned: set[str] = set()
         self.current: DataObject | None = None  # the object being decoded, for messages
@@ -165,12 +169,25 @@ class Decoder:
     def find(self, ref: Reference, template: str) -> DataObject | None:
         """The object of ``template`` that ``ref`` names: by GUID first, then by name; the
         latest one before the reference, else the first one after it."""
-        for pool in (self.index_guid.get(ref.guid or "", []), self.index_name.get(ref.name or "", [])):
-            matches = [o for o in pool if o.is_a(template)]
-            if matches:
-                earlier = [o for o in matches if o.offset < ref.offset]
-                return earlier[-1] if earlier else matches[0]
+        for index, key in ((self.index_guid, ref.guid), (self.index_name, ref.name)):
+            if not key or key not in index:
+                continue
+            offsets, objects = self._of_template(index, key, template.lower())
+            if objects:
+                before = bisect.bisect_left(offsets, ref.offset)
+                return objects[before - 1] if before else objects[0]
         return None
+
+    def _of_template(self, index: dict, key: str, template: str) -> tuple[list[int], list[DataObject]]:
+        """The objects of ``index[key]`` of one template, with their offsets, found once: a file
+        of many same-name objects referring to each other must not filter the pool each time."""
+        cache_key = (id(index), key, template)
+        found = self._pools.get(cache_key)
+        if found is None:
+            objects = [o for o in index[key] if o.template.lower() == template]
+            objects.sort(key=lambda o: o.offset)
+            found = self._pools[cache_key] = ([o.offset for o in objects], objects)
+        return found
 
     def lookup(self, ref: Reference, kind: type):
         """The typed object of ``kind`` that ``ref`` names anywhere in the file, or None.
@@ -263,7 +280,7 @@ class Decoder:
             if isinstance(child, Reference):
                 target = self.lookup(child, Mesh)
                 if target is not None:
-                    _add_once(frame.meshes, target)
+                    self._add_mesh(frame, target)
                 else:
                     self.warn(
                         f"frame {frame.name!r}: reference {{{child.name or child.guid}}} "
@@ -278,12 +295,19 @@ class Decoder:
                 self.remember(child, sub)
                 stack.append((sub, iter(child.children)))
             elif child.is_a("Mesh"):
-                _add_once(frame.meshes, self.mesh(child))  # once, if a reference came first
+                self._add_mesh(frame, self.mesh(child))  # once, if a reference came first
             elif child.is_a("PatchMesh") or child.is_a("PatchMesh9"):
                 frame.patch_meshes.append(self.patch_mesh(child))
             else:
                 frame.extras.append(child)
         return top
+
+    def _add_mesh(self, frame: Frame, mesh: Mesh) -> None:
+        """``mesh`` into ``frame`` once (a reference and the object itself may both name it)."""
+        held = self._frame_meshes.setdefault(id(frame), set())
+        if id(mesh) not in held:
+            held.add(id(mesh))
+            frame.meshes.append(mesh)
 
     # -- meshes ----------------------------------------------------------------------------
     def mesh(self, obj: DataObject) -> Mesh:
@@ -516,6 +540,8 @@ class Decoder:
                 if n
                 else np.zeros((0, 2))
             )
+        if n and not (np.isfinite(table[:, 0]).all() and np.abs(table[:, 0]).max() < 2.0**53):
+            raise self.error(obj, "key times must be whole tick counts, found a non-finite or huge one")
         times = table[:, 0].astype(np.int64)
         values = np.asarray(table[:, 2:], dtype=np.float64)
         expected = _KEY_WIDTHS.get(key_type)
@@ -526,11 +552,6 @@ class Decoder:
         if n and values.shape[1] != expected:
             raise self.error(obj, f"keyType {key_type} keys need {expected} values, found {values.shape[1]}")
         return AnimationKey(key_type, times, values.reshape(n, expected))
-
-
-def _add_once(meshes: list[Mesh], mesh: Mesh) -> None:
-    if not any(m is mesh for m in meshes):
-        meshes.append(mesh)
 
 
 def _dwords(value) -> np.ndarray:
