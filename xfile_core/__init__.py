@@ -32,7 +32,7 @@ from .model import (
     VertexDuplicationIndices,
     VertexElement,
 )
-from .reader import read_bytes, read_file, read_tree, read_tree_bytes
+from .reader import read_bytes, read_data, read_file, read_tree, read_tree_bytes
 from .strings import ENCODINGS, XString, decodings, raw_bytes
 from .writer import FORMATS, write_bytes, write_file, write_tree, write_tree_bytes
 
@@ -65,6 +65,7 @@ __all__ = [
     "decodings",
     "raw_bytes",
     "read_bytes",
+    "read_data",
     "read_file",
     "read_tree",
     "read_tree_bytes",

@@ -4,10 +4,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .errors import XFileError
 from .model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE, Scene
+from .mszip import MAX_INFLATED
 from .reader import read_file, read_tree
 from .strings import ENCODINGS
 from .writer import FORMATS, write_tree
@@ -100,23 +102,31 @@ def main(argv: list[str] | None = None) -> int:
             help="how names and strings in the input are decoded (auto: UTF-8, else Shift-JIS, "
             "else Windows-1252)",
         )
+        command.add_argument(
+            "--max-inflated", type=int, metavar="MIB", default=MAX_INFLATED >> 20,
+            help=f"the largest compressed payload inflated, in MiB (default {MAX_INFLATED >> 20})",
+        )
     args = parser.parse_args(argv)
+    limit = args.max_inflated << 20
     try:
         if args.command == "info":
-            scene = read_file(args.file, args.encoding)
+            scene = read_file(args.file, args.encoding, limit)
             print(describe(scene, f"{args.file}"))
         elif args.command == "validate":
-            scene = read_file(args.file, args.encoding)
+            scene = read_file(args.file, args.encoding, limit)
             print(f"{args.file}: OK ({len(scene.warnings)} warnings)")
             for warning in scene.warnings:
                 print(f"  {warning}")
         else:
-            doc = read_tree(args.input, args.encoding)
+            doc = read_tree(args.input, args.encoding, limit)
             write_tree(args.output, doc, args.format, args.float_size, args.write_encoding)
             print(f"{args.input} -> {args.output} ({args.format}, {args.float_size}-bit floats)")
+        sys.stdout.flush()
     except XFileError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # `... | head`: the reader of the output has gone
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 

@@ -19,10 +19,19 @@ from .errors import XFileError
 BLOCK_SIZE = 32768
 _MAX_WINDOW = 32768
 _WRITE_DICT = 4096  # how much of the previous block the writer offers as dictionary
+# The largest inflated payload read unless the caller asks for more (1 GiB: a text file of about
+# 8 million triangles); the size field is a DWORD, so a file may declare up to 4 GiB.
+MAX_INFLATED = 1 << 30
 
 
-def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
-    """Inflate the MSZIP payload that begins at ``start`` (just after the header)."""
+def decompress(data: bytes, start: int = 16, source: str = "", max_size: int | None = None) -> bytearray:
+    """Inflate the MSZIP payload that begins at ``start`` (just after the header).
+
+    The output is one buffer of the declared size, allocated only after the size is checked
+    against ``max_size`` (default ``MAX_INFLATED``) and against what the blocks could hold,
+    so a lying size field costs nothing and a real one is held once, not in blocks and again
+    joined.
+    """
     if len(data) < start + 4:
         raise XFileError("compressed file truncated before its size field", source=source, offset=start)
     (total,) = struct.unpack_from("<I", data, start)
@@ -31,18 +40,42 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
         raise XFileError(
             f"compressed size field {total} is smaller than the header", source=source, offset=start
         )
+    limit = MAX_INFLATED if max_size is None else max_size
+    if expected > limit:
+        raise XFileError(
+            f"compressed data declares {expected} bytes, more than the {limit} this reader inflates "
+            "(raise the limit to read larger files)",
+            source=source,
+            offset=start,
+        )
+    # Each block holds a WORD's worth of output at most, and takes 8 bytes at least.
+    most = (len(data) - start - 4) // 8 * 0xFFFF
+    if expected > most:
+        raise XFileError(
+            f"compressed data declares {expected} bytes, more than its blocks can hold ({most})",
+            source=source,
+            offset=start,
+        )
+    try:
+        out = bytearray(expected)
+    except MemoryError:
+        raise XFileError(
+            f"not enough memory to inflate the {expected} bytes the file declares",
+            source=source,
+            offset=start,
+        ) from None
     pos = start + 4
-    blocks: list[bytes] = []
     size = 0
-    previous = b""
+    previous: bytes | memoryview = b""
     view = memoryview(data)
+    target = memoryview(out)
     while pos < len(data):
         if len(data) - pos < 6:
             raise XFileError("compressed block header truncated", source=source, offset=pos)
         raw_size, comp_size = struct.unpack_from("<HH", data, pos)
         if data[pos + 4 : pos + 6] != b"CK":
             raise XFileError(
-                f"expected 'CK' block signature, found {data[pos + 4 : pos + 6]!r}",
+                f"expected 'CK' block signature, found {bytes(data[pos + 4 : pos + 6])!r}",
                 source=source,
                 offset=pos + 4,
             )
@@ -55,9 +88,13 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
             )
         if raw_size == 0 and comp_size == 2:
             raise XFileError("empty compressed block", source=source, offset=pos)
+        if size + raw_size > expected:
+            raise XFileError(
+                f"compressed data is larger than the declared {expected} bytes", source=source, offset=pos
+            )
         try:
-            inflater = zlib.decompressobj(-15, zdict=previous) if previous else zlib.decompressobj(-15)
-            block = inflater.decompress(view[body_start:body_end], BLOCK_SIZE + 1)
+            inflater = zlib.decompressobj(-15, zdict=previous) if len(previous) else zlib.decompressobj(-15)
+            block = inflater.decompress(view[body_start:body_end], max(raw_size, BLOCK_SIZE) + 1)
             if not inflater.eof:
                 raise XFileError(
                     "compressed block does not end its deflate stream", source=source, offset=body_start
@@ -70,13 +107,9 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
                 source=source,
                 offset=pos,
             )
-        blocks.append(block)
-        size += len(block)
-        if size > expected:
-            raise XFileError(
-                f"compressed data is larger than the declared {expected} bytes", source=source, offset=pos
-            )
-        previous = block if len(block) <= _MAX_WINDOW else block[-_MAX_WINDOW:]
+        target[size : size + raw_size] = block
+        previous = target[max(size, size + raw_size - _MAX_WINDOW) : size + raw_size]
+        size += raw_size
         pos = body_end
     if size != expected:
         raise XFileError(
@@ -84,7 +117,7 @@ def decompress(data: bytes, start: int = 16, source: str = "") -> bytes:
             source=source,
             offset=start,
         )
-    return b"".join(blocks)
+    return out
 
 
 def compress(payload: bytes, level: int = 1) -> bytes:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import stat
 
 from .binary_lexer import BinaryLexer
 from .errors import XFileError
@@ -43,28 +44,31 @@ def _parse_text(payload: bytes, source: str, start: int, base: int, header, regi
             raise first from None
 
 
-def read_tree_bytes(data: bytes, source: str = "", encoding: str = "auto") -> Document:
+def read_tree_bytes(
+    data: bytes, source: str = "", encoding: str = "auto", max_inflated: int | None = None
+) -> Document:
     """Parse a whole file's bytes into the lossless tree.
 
     ``encoding`` decodes names and strings: auto (UTF-8, else Shift-JIS, else Windows-1252),
-    utf-8, shift-jis or windows-1252 (:mod:`.strings`); decoded text keeps its bytes."""
+    utf-8, shift-jis or windows-1252 (:mod:`.strings`); decoded text keeps its bytes.
+    ``max_inflated``: the largest compressed payload inflated (``mszip.MAX_INFLATED``)."""
     encoding = normalize(encoding)
     header = parse_header(data, source)
-    payload, start, base = data, HEADER_SIZE, 0
-    if header.is_compressed:
-        payload, start, base = decompress(data, HEADER_SIZE, source), 0, HEADER_SIZE
-    registry = standard_registry()
     try:
+        payload, start, base = data, HEADER_SIZE, 0
+        if header.is_compressed:
+            payload, start, base = decompress(data, HEADER_SIZE, source, max_inflated), 0, HEADER_SIZE
+        registry = standard_registry()
         if header.is_binary:
             lexer = BinaryLexer(payload, source, header.float_size, start, base)
             doc = _parse(lexer, header, registry, source)
         else:
             lexer, doc = _parse_text(payload, source, start, base, header, registry, encoding)
+        decode_strings(doc, encoding)
     except RecursionError:
         raise XFileError("data nests too deeply to read", source=source) from None
     except MemoryError:
         raise XFileError("data needs more memory than is available", source=source) from None
-    decode_strings(doc, encoding)
     special = getattr(lexer, "special_numbers", 0)
     if special:
         doc.warnings.append(
@@ -73,26 +77,57 @@ def read_tree_bytes(data: bytes, source: str = "", encoding: str = "auto") -> Do
     return doc
 
 
-def read_tree(path: str | os.PathLike, encoding: str = "auto") -> Document:
+def read_tree(path: str | os.PathLike, encoding: str = "auto", max_inflated: int | None = None) -> Document:
     """Read a file into the lossless tree."""
-    return read_tree_bytes(_read(path), os.fspath(path), encoding)
+    return read_tree_bytes(read_data(path), os.fspath(path), encoding, max_inflated)
 
 
-def read_bytes(data: bytes, source: str = "", encoding: str = "auto") -> Scene:
+def read_bytes(
+    data: bytes, source: str = "", encoding: str = "auto", max_inflated: int | None = None
+) -> Scene:
     """Parse a whole file's bytes into the typed model."""
     from .decode import decode_document
 
-    return decode_document(read_tree_bytes(data, source, encoding))
-
-
-def read_file(path: str | os.PathLike, encoding: str = "auto") -> Scene:
-    """Read a `.x` file into the typed model (``encoding``: see :func:`read_tree_bytes`)."""
-    return read_bytes(_read(path), os.fspath(path), encoding)
-
-
-def _read(path: str | os.PathLike) -> bytes:
+    doc = read_tree_bytes(data, source, encoding, max_inflated)
     try:
-        with open(path, "rb") as f:
-            return f.read()
+        return decode_document(doc)
+    except MemoryError:
+        raise XFileError("data needs more memory than is available", source=source) from None
+
+
+def read_file(path: str | os.PathLike, encoding: str = "auto", max_inflated: int | None = None) -> Scene:
+    """Read a `.x` file into the typed model (``encoding``: see :func:`read_tree_bytes`)."""
+    return read_bytes(read_data(path), os.fspath(path), encoding, max_inflated)
+
+
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a pipe (FIFO)"), (stat.S_ISCHR, "a device"),
+          (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket"))
+
+
+def read_data(path: str | os.PathLike) -> bytes:
+    """The bytes of a regular file, read up to the size it had when opened.
+
+    Opened without blocking and checked before any read: a FIFO would wait forever for a
+    writer, and a link to ``/dev/zero`` would read until memory runs out."""
+    source = os.fspath(path)
+    try:
+        fd = os.open(source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
     except OSError as exc:
-        raise XFileError(f"cannot read the file: {exc.strerror or exc}", source=os.fspath(path)) from None
+        raise XFileError(f"cannot read the file: {exc.strerror or exc}", source=source) from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            kind = next((name for test, name in _KINDS if test(info.st_mode)), "not a regular file")
+            raise XFileError(f"cannot read the file: it is {kind}, not a regular file", source=source)
+        chunks, left = [], info.st_size
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 30))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+        return chunks[0] if len(chunks) == 1 else b"".join(chunks)
+    except OSError as exc:
+        raise XFileError(f"cannot read the file: {exc.strerror or exc}", source=source) from None
+    finally:
+        os.close(fd)
