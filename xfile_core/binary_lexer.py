@@ -57,6 +57,15 @@ def guid_from_bytes(raw: bytes) -> str:
     return f"{d1:08X}-{d2:04X}-{d3:04X}-{d4[:4]}-{d4[4:]}"
 
 
+_U4 = np.dtype("<u4")
+
+
+def _pair_fields(tag: str, code: int, count: int, float_dtype: np.dtype) -> list[tuple]:
+    """The fields of one list token (code, count, values) in a structured dtype."""
+    dtype = np.dtype("<u4") if code == 6 else float_dtype
+    return [(f"c{tag}", "<u2"), (f"n{tag}", "<u4"), (f"v{tag}", dtype, (count,))]
+
+
 class BinaryLexer:
     """Tokens from the binary encoding. Offsets in messages count from the file's first byte."""
 
@@ -68,6 +77,7 @@ class BinaryLexer:
         self.pos = start
         self.base = base
         self.float_dtype = np.dtype("<f4") if float_size == 32 else np.dtype("<f8")
+        self._pairs: dict[tuple[int, int, int, int], np.dtype] = {}  # structured views of list pairs
 
     def error(self, message: str, offset: int) -> XFileError:
         return XFileError(message, source=self.source, offset=offset + self.base)
@@ -101,29 +111,41 @@ class BinaryLexer:
         ``ILIST[2] FLIST[4]`` per key), so a repeating pair is cut out with one structured view.
         """
         out: list[np.ndarray] = []
-        while True:
-            first = self._list_header(self.pos)
-            if first is None:
-                return out
-            second = self._list_header(self.pos + first[2])
+        header = self._list_header
+        first = header(self.pos)
+        while first is not None:
+            second = header(self.pos + first[2])
             if second is not None:
                 repeated = self._repeated_pair(first, second)
                 if repeated is not None:
                     out.append(repeated)
+                    first = header(self.pos)
                     continue
-            out.append(self.next()[1])
+            code, count, size = first
+            out.append(np.frombuffer(self.data, _U4 if code == 6 else self.float_dtype, count, self.pos + 6))
+            self.pos += size
+            first = second
+        return out
 
     def _repeated_pair(self, first: tuple[int, int, int], second: tuple[int, int, int]) -> np.ndarray | None:
-        def fields(tag: str, code: int, count: int) -> list[tuple]:
-            dtype = np.dtype("<u4") if code == 6 else self.float_dtype
-            return [(f"c{tag}", "<u2"), (f"n{tag}", "<u4"), (f"v{tag}", dtype, (count,))]
-
-        pair = np.dtype(fields("a", first[0], first[1]) + fields("b", second[0], second[1]))
-        if pair.itemsize != first[2] + second[2]:
+        data, pos = self.data, self.pos
+        size = first[2] + second[2]
+        available = (len(data) - pos) // size
+        # A cheap look at the next pair's two headers first: most lists do not repeat, and
+        # building the structured view costs as much as reading dozens of lists one by one.
+        at = pos + first[2]
+        if available < 8 or (
+            data[pos : pos + 6] != data[pos + size : pos + size + 6]
+            or data[at : at + 6] != data[at + size : at + size + 6]
+        ):
             return None
-        available = (len(self.data) - self.pos) // pair.itemsize
-        if available < 8:
-            return None
+        key = (first[0], first[1], second[0], second[1])
+        pair = self._pairs.get(key)
+        if pair is None:
+            pair = self._pairs[key] = np.dtype(
+                _pair_fields("a", first[0], first[1], self.float_dtype)
+                + _pair_fields("b", second[0], second[1], self.float_dtype)
+            )
         # Compare headers in growing windows: a run of a few keys must not cost a view of the whole
         # rest of the file (a file of many short runs would be quadratic).
         k, window = 0, 64
