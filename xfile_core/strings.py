@@ -65,11 +65,22 @@ def shift_jis_pairs(data: bytes, encoding: str) -> bool:
         return encoding == "shift-jis"
     if data.isascii():
         return False
+    # What the line holds before each run, kept from run to run: one look back to the line
+    # start per run would make a long line of such runs quadratic.
+    line_start, seen, comment, quotes = 0, 0, False, 0
     for m in _HIGH_RUN.finditer(data):
         if is_utf8(m.group()):
             continue
-        line = data[data.rfind(b"\n", 0, m.start()) + 1 : m.start()]
-        if b"//" in line or b"#" in line or line.count(b'"') % 2:
+        at = m.start()
+        newline = data.rfind(b"\n", seen, at)
+        if newline >= 0:
+            line_start, seen, comment, quotes = newline + 1, newline + 1, False, 0
+        if not comment:
+            part = data[seen:at]
+            comment = b"//" in data[max(line_start, seen - 1) : at] or b"#" in part
+            quotes += part.count(b'"')
+        seen = at
+        if comment or quotes % 2:
             continue  # in a comment, or inside a string
         return True
     return False

@@ -320,6 +320,7 @@ class TextLexer:
         found = _bulk_tokens(data, start, self._words, shift_jis) if bulk else None
         self._tokens, self._run_ends = found if found is not None else (None, None)
         self._index = 0
+        self._line_ends: np.ndarray | None = None
 
     @property
     def is_bulk(self) -> bool:
@@ -331,9 +332,13 @@ class TextLexer:
         return XFileError(message, source=self.source, line=line, column=column)
 
     def position(self, offset: int) -> tuple[int, int]:
-        line = self.data.count(b"\n", 0, offset) + 1
-        line_start = self.data.rfind(b"\n", 0, offset) + 1
-        return line, offset - line_start + 1
+        """Line and column of ``offset``: a search in the line starts, found once per data, so
+        a file with many warnings (each with its position) stays linear."""
+        if self._line_ends is None:
+            self._line_ends = np.flatnonzero(np.frombuffer(self.data, np.uint8) == 10)
+        line = int(np.searchsorted(self._line_ends, offset))
+        line_start = int(self._line_ends[line - 1]) + 1 if line else 0
+        return line + 1, offset - line_start + 1
 
     def next(self) -> tuple:
         if self._tokens is not None:
