@@ -9,9 +9,11 @@ import signal
 from contextlib import contextmanager
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from xsamples import CORPUS
 
-from xfile_core import XFileError, read_bytes
+from xfile_core import Scene, XFileError, read_bytes, read_tree_bytes
 
 SAMPLES = [
     "assimp/test/models/X/test_cube_text.x",  # text, skinned
@@ -38,20 +40,66 @@ def time_limit(seconds: int):
         signal.signal(signal.SIGALRM, previous)
 
 
-def read_or_xfile_error(data: bytes) -> None:
+_KEY_WIDTHS = {0: 4, 1: 3, 2: 3, 3: 16, 4: 16}
+
+
+def assert_consistent(scene: Scene) -> None:
+    """What a successful read may return: every index inside what it indexes, every table of
+    the width its template gives. A reader that accepted garbage would break one of these."""
+    for mesh in scene.all_meshes():
+        n = len(mesh.positions)
+        assert mesh.positions.shape == (n, 3)
+        faces = mesh.faces
+        assert int(faces.sizes.sum()) == len(faces.indices) and (faces.sizes >= 0).all()
+        assert not len(faces.indices) or 0 <= faces.indices.min() <= faces.indices.max() < n
+        if mesh.normals is not None:
+            k = len(mesh.normals.vectors)
+            idx = mesh.normals.faces.indices
+            assert mesh.normals.vectors.shape == (k, 3)
+            assert not len(idx) or 0 <= idx.min() <= idx.max() < k
+        if mesh.uvs is not None:
+            assert mesh.uvs.ndim == 2 and mesh.uvs.shape[1] == 2
+        if mesh.vertex_colors is not None:
+            idx = mesh.vertex_colors.indices
+            assert not len(idx) or 0 <= idx.min() <= idx.max() < n
+        for skin in mesh.skin_weights:
+            assert len(skin.indices) == len(skin.weights) and skin.offset.shape == (4, 4)
+            assert not len(skin.indices) or 0 <= skin.indices.min() <= skin.indices.max() < n
+    for frame, _ in scene.all_frames():
+        assert frame.matrix is None or frame.matrix.shape == (4, 4)
+    for aset in scene.animation_sets:
+        for anim in aset.animations:
+            for key in anim.keys:
+                assert key.values.shape == (len(key.times), _KEY_WIDTHS[key.key_type])
+
+
+def read_or_xfile_error(data: bytes) -> Scene | None:
+    """The scene of a read that succeeds (checked for consistency), None for an XFileError."""
     try:
-        read_bytes(data, "mutant.x")
+        scene = read_bytes(data, "mutant.x")
     except XFileError as exc:
         assert str(exc).startswith("mutant.x")
+        return None
+    assert_consistent(scene)
+    return scene
+
+
+def _top_level(data: bytes) -> list:
+    return [(o.template, o.name, len(o.children)) for o in read_tree_bytes(data).objects]
 
 
 @pytest.mark.parametrize("path", SAMPLES)
 def test_truncations(path):
+    """A cut file reads only when the cut falls between top-level objects, and then it reads
+    as the objects before the cut: never as a half object taken for a whole one."""
     data = (CORPUS / path).read_bytes()
+    whole = _top_level(data) if data[8:12] in (b"txt ", b"bin ") else None
     cuts = sorted(set(range(0, len(data), max(1, len(data) // 60))) | {len(data) - 1, len(data) - 2})
     with time_limit(60):
         for cut in cuts:
-            read_or_xfile_error(data[:cut])
+            if read_or_xfile_error(data[:cut]) is not None and whole is not None:
+                part = _top_level(data[:cut])
+                assert part == whole[: len(part)], cut
 
 
 @pytest.mark.parametrize("path", SAMPLES)
@@ -128,3 +176,45 @@ def test_template_declarations_mutated():
             for m in sorted(rng.sample(words, 3), key=lambda m: -m.start()):
                 mutant = mutant[: m.start()] + rng.choice(swaps) + mutant[m.end() :]
             read_or_xfile_error(mutant)
+
+
+# -- a fuzzer over mutated corpus files ------------------------------------------------------
+_HOSTILE = [b"{", b"}", b";", b",", b"0", b"-1", b"4294967295", b"2147483648", b"1e400", b"nan", b"1.#QNAN0",
+            b"//", b"#", b'"', b"<", b"template", b"array", b"DWORD", b"Mesh", b"Frame", b"{A}", b" ", b"\n",
+            b"\x00", b"\xff", b"\x81}", b"9" * 40, b"-0.0", b".5", b"3dsBox"]
+_FUZZ_SAMPLES = [*SAMPLES, "assimp/test/models/X/anim_test.x",
+                 "directx-sdk-legacy-samples/Media/misc/tiger.x"]
+_FUZZ_DATA = {path: (CORPUS / path).read_bytes() for path in _FUZZ_SAMPLES if (CORPUS / path).exists()}
+
+
+@st.composite
+def mutants(draw) -> bytes:
+    data = bytearray(_FUZZ_DATA[draw(st.sampled_from(sorted(_FUZZ_DATA)))])
+    for _ in range(draw(st.integers(1, 6))):
+        if len(data) <= 17:
+            break
+        at = draw(st.integers(16, len(data) - 1))
+        kind = draw(st.sampled_from(["flip", "insert", "delete", "duplicate", "truncate", "word"]))
+        if kind == "flip":
+            data[at] = draw(st.integers(0, 255))
+        elif kind == "insert":
+            data[at:at] = draw(st.sampled_from(_HOSTILE))
+        elif kind == "delete":
+            del data[at : at + draw(st.integers(1, 64))]
+        elif kind == "duplicate":
+            data[at:at] = data[at : at + draw(st.integers(1, 256))]
+        elif kind == "truncate":
+            del data[at:]
+        else:  # a number or a word replaced by a hostile one
+            m = re.compile(rb"[-0-9.eE]+|[A-Za-z_]+").search(bytes(data), at)
+            if m:
+                data[m.start() : m.end()] = draw(st.sampled_from(_HOSTILE))
+    return bytes(data)
+
+
+@settings(max_examples=150, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(mutant=mutants())
+def test_mutated_files_give_a_scene_or_an_xfile_error(mutant):
+    with time_limit(30):
+        read_or_xfile_error(mutant)
