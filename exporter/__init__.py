@@ -130,8 +130,8 @@ def export_file(context, filepath: str, options: ExportOptions) -> ExportResult:
         render = context.scene.render
         try:
             clips.write_sidecar(path, clips.clip_ranges(model), render.fps / render.fps_base)
-        except OSError as exc:
-            warn(f"cannot write {clips.sidecar_path(path)}: {exc.strerror or exc}")
+        except XFileError as exc:
+            warn(f"cannot write {clips.sidecar_path(path)}: {exc.reason}")
     if build.materials.copy_images:
         copy_images(build.materials.copies, warn)
     if getattr(options, "write_fpe", False):

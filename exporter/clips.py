@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 
 from ..xfile_core.model import Scene
 
@@ -44,18 +43,12 @@ def sidecar_path(x_path: str) -> str:
 
 def write_sidecar(x_path: str, ranges: list[tuple[str, int, int]], fps: float) -> str:
     """Write ``{"fps": F, "clips": {name: {"x": first, "y": last}}}`` beside the file, atomically."""
+    from ..xfile_core.writer import write_atomically
+
     path = sidecar_path(x_path)
     doc = {"fps": _fps(fps), "clips": {name: {"x": a, "y": b} for name, a, b in ranges}}
-    fd, tmp = tempfile.mkstemp(prefix=".clips-", suffix=".tmp", dir=os.path.dirname(path) or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(doc, f, indent=1, ensure_ascii=False)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    text = json.dumps(doc, indent=1, ensure_ascii=False) + "\n"
+    write_atomically(path, [text.encode("utf-8")])
     return path
 
 

@@ -14,12 +14,12 @@ import itertools
 import os
 import re
 import struct
-import tempfile
 
 import numpy as np
 
+from .atomic import write_atomically
 from .errors import XFileError
-from .header import FLOAT_SIZES, FORMATS, VERSIONS, Header
+from .header import FLOAT_SIZES, FORMATS, HEADER_SIZE, VERSIONS, Header, parse_header
 from .model import Scene
 from .mszip import compress
 from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, encode_document, is_utf8
@@ -616,7 +616,7 @@ def write_tree(
     path: str | os.PathLike, doc: Document, format: str = "txt", float_size: int = 32, encoding: str = "auto"
 ) -> None:
     """Write a tree to ``path`` atomically."""
-    write_atomically(path, _encode_chunks(doc, format, float_size, encoding))
+    write_atomically(path, _encode_chunks(doc, format, float_size, encoding), verify=check_header_on_disk)
 
 
 def write_file(
@@ -629,7 +629,8 @@ def write_file(
     from .encode import encode_scene
 
     encoding = _scene_encoding(scene, encoding)
-    write_atomically(path, _encode_chunks(encode_scene(scene), format, float_size, encoding))
+    write_atomically(path, _encode_chunks(encode_scene(scene), format, float_size, encoding),
+                     verify=check_header_on_disk)
 
 
 def _scene_encoding(scene: Scene, encoding: str) -> str:
@@ -637,35 +638,7 @@ def _scene_encoding(scene: Scene, encoding: str) -> str:
     return (scene.encoding or "auto") if encoding in ("auto", "", None) else encoding
 
 
-def _file_mode(path: str) -> int:
-    """Keep an existing file's permissions; new files get the usual umask-based mode, not mkstemp's 0600."""
-    try:
-        return os.stat(path).st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
-
-
-def write_atomically(path: str | os.PathLike, chunks: list[bytes]) -> None:
-    """Write ``chunks`` to ``path`` through a temporary file in the same folder and a rename."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise XFileError(f"cannot write the file: the folder {folder} does not exist", source=path)
-    fd, tmp = -1, ""
-    try:
-        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
-        with os.fdopen(fd, "wb") as f:
-            fd = -1
-            f.writelines(chunks)
-        os.chmod(tmp, _file_mode(path))
-        os.replace(tmp, path)
-        tmp = ""
-    except OSError as exc:
-        raise XFileError(f"cannot write the file: {exc.strerror or exc}", source=path) from None
-    finally:
-        if fd >= 0:
-            os.close(fd)
-        if tmp and os.path.exists(tmp):
-            os.unlink(tmp)
+def check_header_on_disk(path: str) -> None:
+    """Read a written file's 16-byte header back: XFileError unless it is a `.x` header."""
+    with open(path, "rb") as fh:
+        parse_header(fh.read(HEADER_SIZE), source=path)
