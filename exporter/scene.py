@@ -155,12 +155,16 @@ OBJECT_TYPES = {"EMPTY", "CAMERA", "LIGHT", "ARMATURE", "MESH"}
 def _exported_set(obs: list[bpy.types.Object]) -> list[bpy.types.Object]:
     keep = {o.as_pointer(): o for o in obs if o.type not in TRANSFORM_TYPES}
     chosen = {o.as_pointer() for o in obs}
-    # A camera or light stays as a frame when something exported hangs below it.
+    # A camera or light stays as a frame when something exported hangs below it. Each ancestor is
+    # walked once: above one already walked, the rest of the chain was seen (deep chains are linear).
+    walked: set[int] = set()
     for o in list(keep.values()):
         p = o.parent
-        while p is not None:
-            if p.as_pointer() in chosen and p.as_pointer() not in keep:
-                keep[p.as_pointer()] = p
+        while p is not None and p.as_pointer() not in walked:
+            ptr = p.as_pointer()
+            walked.add(ptr)
+            if ptr in chosen and ptr not in keep:
+                keep[ptr] = p
             p = p.parent
     return list(keep.values())
 
