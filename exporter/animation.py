@@ -4,10 +4,12 @@
 Which times: per bone (or object), the union of its own transform F-curves' key times
 (keys the importer added between the file's keys, type GENERATED, left out), and the whole
 frames inside segments that are not linear (Bezier and the like: the file can only
-interpolate linearly). *Sample every frame* (``ExportOptions.sample_every_frame``) writes
-every whole frame of the set's range instead, for rigs that constraints, IK or drivers
-move; objects whose F-curves do not say what plays (playing NLA strips, drivers) are
-sampled at every frame anyway. :func:`key_frames` is the one place that decides.
+interpolate linearly), except segments that hold one value throughout (equal keys, and level
+handles where Bezier): their end keys say it all, however far apart. *Sample every frame*
+(``ExportOptions.sample_every_frame``) writes every whole frame of the set's range instead,
+for rigs that constraints, IK or drivers move; objects whose F-curves do not say what plays
+(playing NLA strips, drivers) are sampled at every frame anyway. :func:`key_frames` is the
+one place that decides.
 
 What is written is what plays at those times: the transform F-curves are evaluated and
 composed as Blender does (fcurve_pose.py), with no depsgraph evaluation per frame; objects
@@ -65,7 +67,7 @@ NEW_TICKS_PER_SECOND = 4800  # D3DX's default, written with AnimTicksPerSecond f
 PROP_SET, PROP_TICKS_PER_FRAME, PROP_TICKS_PER_SECOND = "x_set", "x_ticks_per_frame", "x_ticks_per_second"
 PROP_FILE_TPS, PROP_KEYS, PROP_OPTIONS = "x_anim_ticks_per_second", "x_keys", "x_animation_options"
 _GENERATED = 5  # Keyframe.type enum value of keys the importer added
-_LINEAR = 1
+_LINEAR, _BEZIER, _ELASTIC = 1, 2, 7  # Keyframe.interpolation enum values
 _WHOLE = 1e-6  # a tick or frame this close to an integer is that integer
 
 
@@ -272,11 +274,25 @@ def fcurve_key_frames(fcs: list) -> np.ndarray:
         interp = np.empty(n, dtype=np.int32)
         kp.foreach_get("interpolation", interp)
         out.append(frames[kinds != _GENERATED])
-        for i in np.flatnonzero(interp[:-1] != _LINEAR):
+        for i in np.flatnonzero((interp[:-1] != _LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
             a, b = frames[i], frames[i + 1]
             inside = np.arange(math.floor(a) + 1, math.ceil(b))
             out.append(inside[(inside > a) & (inside < b)].astype(np.float64))
     return np.unique(np.concatenate(out)) if out else np.zeros(0)
+
+
+def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
+    """Per segment between two keys: whether the curve holds one value all along it. Equal keys
+    are flat for every interpolation that eases from one to the other (all but ELASTIC, which
+    swings by its amplitude), and for BEZIER when both handles inside the segment are level too."""
+    n = len(values)
+    right = np.empty(2 * n, dtype=np.float32)
+    left = np.empty(2 * n, dtype=np.float32)
+    kp.foreach_get("handle_right", right)
+    kp.foreach_get("handle_left", left)
+    same = (values[:-1] == values[1:]) & (interp[:-1] != _ELASTIC)
+    level = (right[1::2][:-1] == values[:-1]) & (left[1::2][1:] == values[1:])
+    return same & ((interp[:-1] != _BEZIER) | level)
 
 
 def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> dict:
