@@ -21,6 +21,7 @@ import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from ..fpe_file import Entity, parse_entity, render
+from ..frame_limits import clip_range
 
 
 def entity_roots(objects: list[bpy.types.Object]) -> list[bpy.types.Object]:
@@ -71,7 +72,7 @@ def entity_changes(ent: Entity, root: bpy.types.Object, model_name: str) -> dict
         if s is None:
             continue
         now = (round(s.action_frame_start), round(s.action_frame_end))
-        if now != (start, max(end, start + 1)):
+        if now != clip_range(start, end):  # the range the importer gave the strip: unchanged
             changes[key] = f"{now[0]},{now[1]}"
     kept = root.get("x_fpe")
     if hasattr(kept, "to_dict"):

@@ -36,6 +36,7 @@ import numpy as np
 
 from .. import anim_math, compat
 from ..anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
+from ..frame_limits import MAX_FRAME, clamp, scene_range
 from ..prop_keys import target_key
 from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
 from . import custom_data, timebase
@@ -575,6 +576,10 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             else:
                 compat.stash_in_nla(track.idb, act, slot, mute=True)
                 compat.assign_action(track.idb, None)
+        if len(set_times) and max(-set_times[0] * rate, set_times[-1] * rate) > MAX_FRAME:
+            build.warn(f"AnimationSet '{set_name}': its keys reach frame {set_times[-1] * rate:.0f} "
+                       f"(from {set_times[0] * rate:.0f}), past Blender's frame limit {MAX_FRAME}; the keys "
+                       "are kept, but the action's and the scene's frame ranges stop at the limit")
         if len(set_times) > 1:
             for act in actions[len(actions) - (1 if compat.HAS_SLOTTED_ACTIONS else len(tracks)):]:
                 set_action_range(act, float(set_times[0] * rate), float(set_times[-1] * rate))
@@ -582,10 +587,8 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
     for idb, act, slot in first:
         compat.assign_action(idb, act, slot)
     if actions:
-        start, end = actions[0].frame_range
         sc = build.context.scene
-        sc.frame_start = math.floor(start)
-        sc.frame_end = max(math.ceil(end), sc.frame_start + 1)
+        sc.frame_start, sc.frame_end = scene_range(*actions[0].frame_range)
     return actions
 
 
@@ -611,7 +614,8 @@ def remember_time_base(act: bpy.types.Action, aset, base: timebase.TimeBase, tic
     act[PROP_SET] = aset.name or ""
     act[PROP_TICKS_PER_FRAME] = float(ticks_per_frame)
     act[PROP_TICKS_PER_SECOND] = float(base.ticks_per_second or 0.0)
-    act[PROP_FILE_TPS] = -1 if file_tps is None else int(file_tps)
+    # An ID property int holds 32 bits; AnimTicksPerSecond is a DWORD: larger ones are kept as floats.
+    act[PROP_FILE_TPS] = -1 if file_tps is None else int(file_tps) if file_tps < 2**31 else float(file_tps)
 
 
 def remember_keys(act: bpy.types.Action, track: _Track) -> None:
@@ -630,8 +634,9 @@ def set_action_range(act: bpy.types.Action, start: float, end: float) -> None:
     """Give the action the set's own frame range (first to last key), so clips cut from it
     (one muted NLA strip each, :func:`add_clip_strip`) and the exporter see the set's length."""
     act.use_frame_range = True
+    start = clamp(start, -MAX_FRAME, MAX_FRAME - 1)
     act.frame_start = start
-    act.frame_end = max(end, start + 1e-3)
+    act.frame_end = clamp(max(end, start + 1e-3), start + 1e-3, MAX_FRAME)
 
 
 def add_clip_strip(idb: bpy.types.ID, act: bpy.types.Action, name: str, start: float, end: float,

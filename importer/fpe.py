@@ -10,7 +10,8 @@ entity, so ``import_fpe`` imports the model ``model = AI.X`` names (looked up be
   the model, as the engine skins it;
 - ``anim0 = 190,209`` ...: each clip range becomes a muted NLA strip named after its entry
   (``anim0``) over the model's action, at the action's own frames (strips that overlap go to
-  further tracks); key times are read as frame numbers, as FPS Creator writes them;
+  further tracks); key times are read as frame numbers, as FPS Creator writes them; a range
+  past Blender's frame limit is clamped to it, with a warning;
 - the objects go into a collection named after the entity (the ``.fpe`` file name), so two
   entities sharing one model stay apart;
 - every other field (``effect``, ``scale``, ``desc``...) is kept on the imported root objects
@@ -29,6 +30,7 @@ from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from .. import compat, fpe_maps
 from ..fpe_file import Entity, parse_entity
+from ..frame_limits import MAX_FRAME, clip_range
 from ..xfile_core import XFileError
 from ..xfile_core.model import Scene
 from . import material_maps, textures
@@ -224,16 +226,21 @@ def _add_clips(build: ImportBuild, ent: Entity, objects: list[bpy.types.Object])
     if not animated:
         build.warn(f"entity '{ent.name}': {len(clips)} clip ranges, but its model has no animation")
         return 0
+    # A strip needs some length, and its frames must be ones Blender holds.
+    held = [(key, *clip_range(start, end)) for key, start, end in clips]
+    for (key, start, end), (_, first, last) in zip(clips, held, strict=True):
+        if (first, last) != (start, max(end, start + 1)):
+            build.warn(f"entity '{ent.name}': clip {key} = {start},{end} runs past Blender's frame limit "
+                       f"({MAX_FRAME}); its strip plays {first}-{last} (the entity keeps its range)")
     # Strips in one track may not overlap, and strips.new needs room for the whole action after
     # the start: fill tracks in start order and shorten each strip before the next.
-    order = sorted(range(len(clips)), key=lambda i: (clips[i][1], clips[i][2], i))
+    order = sorted(range(len(held)), key=lambda i: (held[i][1], held[i][2], i))
     for ob in animated:
         ad = ob.animation_data
         action, slot = ad.action, getattr(ad, "action_slot", None)
         tracks: list[tuple[bpy.types.NlaTrack, float]] = []
         for i in order:
-            key, start, end = clips[i]
-            end = max(end, start + 1)  # a strip needs some length
+            key, start, end = held[i]
             track = next((t for t, last in tracks if last < start), None)
             if track is None:
                 track = ad.nla_tracks.new()
@@ -242,10 +249,15 @@ def _add_clips(build: ImportBuild, ent: Entity, objects: list[bpy.types.Object])
             strip = compat.new_nla_strip(track, key, start, action)
             if slot is not None and compat.HAS_SLOTTED_ACTIONS and hasattr(strip, "action_slot"):
                 strip.action_slot = slot
-            strip.action_frame_start = start
-            strip.action_frame_end = end
+            # The start may not pass the end: past the action's end, the end moves first.
+            if start > strip.action_frame_end:
+                strip.action_frame_end = end
+                strip.action_frame_start = start
+            else:
+                strip.action_frame_start = start
+                strip.action_frame_end = end
             strip.mute = True
-            tracks = [(t, float(end) if t == track else last) for t, last in tracks]
+            tracks = [(t, strip.frame_end if t == track else last) for t, last in tracks]
         ad.action = action  # adding strips leaves the action playing, as imported
         if slot is not None and compat.HAS_SLOTTED_ACTIONS:
             ad.action_slot = slot
