@@ -18,7 +18,7 @@ import bpy
 
 from ..xfile_core import XFileError, read_file
 from ..xfile_core.model import Scene
-from . import custom_data, hierarchy, materials, mesh
+from . import custom_data, finite, hierarchy, materials, mesh
 from .build import ImportBuild
 from .options import ImportOptions
 
@@ -62,6 +62,9 @@ def import_scene(context, scene: Scene, options: ImportOptions | None = None,
         build.collection = _new_collection(context, filepath)
     for w in scene.warnings:
         build.warn(w)
+    repaired = finite.replace_non_finite(scene)
+    if repaired:
+        build.warn(repaired)
     if not (scene.frames or scene.meshes or scene.animation_sets or scene.patch_meshes):
         # A header (and templates) alone is a valid file, but importing nothing must not pass unnoticed.
         build.warn(f"{os.path.basename(filepath) or 'the file'}: the file has no frames, meshes or "

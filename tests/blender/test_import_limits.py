@@ -1,8 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Legal values Blender cannot hold as they are: huge tick rates, key frames and clip ranges past
-Blender's frame limit. Each imports, fitted to Blender, with one warning."""
+Blender's frame limit, NaN and infinite matrices. Each imports, fitted to Blender, with one warning."""
 
 from __future__ import annotations
+
+import struct
 
 import bpy
 import numpy as np
@@ -95,3 +97,37 @@ def test_entity_clips_past_the_action_and_past_the_frame_limit(addon, clean_scen
     export(addon, out / "m.x", write_fpe=True)
     assert (out / "Far.fpe").read_text() == fields
     assert operator_import(xdir / "Far.fpe") == {"FINISHED"}
+
+
+def nan_file(addon, xdir) -> bytes:
+    """A binary file whose frame 'Box' matrix and bone 'Arm' offset hold NaN and infinity."""
+    x = mod(addon, "xfile_core")
+    frame_mark, offset_mark = 0.123456, 0.654321
+    mesh = x.Mesh(name="Skin", positions=np.eye(3), faces=x.FaceList.triangles([[0, 1, 2]]))
+    offset = np.array([[offset_mark, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, -2, 0, 1.0]])
+    mesh.skin_weights = [x.SkinWeights(bone="Arm", indices=np.array([0, 1, 2]), weights=np.ones(3),
+                                       offset=offset)]
+    arm = x.Frame(name="Arm", matrix=np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 2, 0, 1.0]]))
+    box = x.Frame(name="Box", matrix=np.diag([frame_mark, 1, 1, 1]), meshes=[mesh], children=[arm])
+    data = x.write_bytes(x.Scene(frames=[box]), "bin", 32)
+    for mark, bad in ((frame_mark, "nan"), (offset_mark, "inf")):
+        assert data.count(struct.pack("<f", mark)) == 1
+        data = data.replace(struct.pack("<f", mark), struct.pack("<f", float(bad)))
+    path = xdir / "nan.x"
+    path.write_bytes(data)
+    return path
+
+
+def test_nan_and_infinite_matrices_are_replaced_with_one_warning(addon, clean_scene, xdir):
+    path = nan_file(addon, xdir)
+    result = mod(addon, "importer").import_file(bpy.context, str(path))
+    assert [w for w in result.warnings if "NaN" in w] == [
+        "2 matrices hold NaN or infinite numbers, replaced: frame 'Box' (by the identity), the SkinWeights "
+        "offset of bone 'Arm' in mesh 'Skin' (by the bone frame's rest pose)"]
+    for ob in result.objects:
+        assert np.isfinite(np.array(ob.matrix_world)).all(), ob.name
+    (arm,) = [o for o in result.objects if o.type == "ARMATURE"]
+    bone = arm.data.bones["Arm"]
+    # The bone rests where its frame puts it: file y 2 is Blender z 2.
+    np.testing.assert_allclose(np.array(arm.matrix_world @ bone.matrix_local)[:3, 3], [0, 0, 2], atol=1e-6)
+    assert operator_import(path) == {"FINISHED"}
