@@ -5,7 +5,8 @@
 (:mod:`.scene`), converts meshes (:mod:`.mesh`) and materials (:mod:`.materials`) into a
 :class:`~xfile_core.model.Scene`, then lets ``xfile_core.write_file`` write it atomically
 (a temporary file in the same folder, then a rename): a failed export leaves any existing
-file untouched. Nothing in the user's scene is changed.
+file untouched. Copied images replace no other file (``write_policy``). Nothing in the user's
+scene is changed.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
+from ..write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from .options import ExportOptions
 
@@ -86,15 +88,19 @@ def check_target(filepath: str, options: ExportOptions) -> str:
     return path
 
 
-def build_scene(context, filepath: str, options: ExportOptions, warn=None):
-    """The model Scene of what ``options`` pick in ``context``, and the SceneBuild that made it."""
+def build_scene(context, filepath: str, options: ExportOptions, warn=None, policy: WritePolicy | None = None):
+    """The model Scene of what ``options`` pick in ``context``, and the SceneBuild that made it.
+
+    ``policy``: which files copied images may replace (write_policy; by default none but
+    identical copies)."""
     from . import scene as scene_mod
 
     warn = _Warnings() if warn is None else warn
     path = os.path.abspath(filepath)
     objects = scene_mod.chosen_objects(context, options)
     wm = getattr(context, "window_manager", None)
-    build = scene_mod.SceneBuild(context, options, os.path.dirname(path), warn)
+    build = scene_mod.SceneBuild(context, options, os.path.dirname(path), warn,
+                                 policy=policy or WritePolicy())
     if wm is not None:
         wm.progress_begin(0, max(len(objects), 1))
         build.progress = wm.progress_update
@@ -109,31 +115,36 @@ def build_scene(context, filepath: str, options: ExportOptions, warn=None):
     return model, build
 
 
-def export_file(context, filepath: str, options: ExportOptions) -> ExportResult:
-    """Write what ``options`` pick in ``context`` to ``filepath``; raises XFileError on failure."""
+def export_file(context, filepath: str, options: ExportOptions,
+                policy: WritePolicy | None = None) -> ExportResult:
+    """Write what ``options`` pick in ``context`` to ``filepath``; raises XFileError on failure.
+
+    ``policy`` (x_convert's): which files copied images may replace besides identical copies;
+    the export's own outputs (the file, its clips sidecar) are never among them."""
     from ..xfile_core import write_file
+    from . import clips
     from .materials import copy_images
 
     path = check_target(filepath, options)
     warn = _Warnings()
-    model, build = build_scene(context, path, options, warn)
+    policy = (policy or WritePolicy()).reserving([path, clips.sidecar_path(path)])
+    model, build = build_scene(context, path, options, warn, policy)
     if not model.frames:
         warn("nothing to export: no objects match the options; the file holds no frames")
+    # Images first: a texture that is the file's own target (``c.x``) is copied before it is replaced.
+    if build.materials.copy_images:
+        copy_images(build.materials.copies, warn, policy)
     try:
         write_file(path, model, format=options.format, float_size=options.float_size,
                    encoding=build.encoding)
     except OSError as exc:
         raise XFileError(f"cannot write the file: {exc.strerror or exc}", source=path) from exc
     if getattr(options, "one_timeline", False) and model.animation_sets:
-        from . import clips
-
         render = context.scene.render
         try:
             clips.write_sidecar(path, clips.clip_ranges(model), render.fps / render.fps_base)
         except XFileError as exc:
             warn(f"cannot write {clips.sidecar_path(path)}: {exc.reason}")
-    if build.materials.copy_images:
-        copy_images(build.materials.copies, warn)
     if getattr(options, "write_fpe", False):
         from . import fpe, scene
 

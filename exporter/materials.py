@@ -11,7 +11,9 @@
   another drive stays absolute. With ``copy_images`` the image is copied beside the `.x` file
   and the bare file name is written, but only a file that is an image: Blender decoded it and
   its first bytes are an image format's (``image_files``); anything else is not copied, with a
-  warning (``copy_refusal``), so a model cannot make an export carry other files.
+  warning (``copy_refusal``), so a model cannot make an export carry other files. Nor may it
+  choose what a copy replaces: a name that is an output of the export (or of the x_convert
+  run) or another file already there goes to ``NAME_1.EXT`` instead (``write_policy``).
 - An image whose file is missing keeps the importer's original TextureFilename string
   (custom property ``x_texture_filename``; its colour or sphere-map part) when there is
   one, else its expected path; a warning names it either way.
@@ -40,6 +42,7 @@ import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from .. import image_files, materials_math
+from ..write_policy import REPLACE, SAME, TAKEN, WritePolicy, free_name, same_bytes, same_file
 from ..xfile_core.model import EffectInstance, EffectParam, Material
 from .names import NameTable, full_name
 
@@ -61,6 +64,7 @@ class MaterialTable:
     copy_images: bool
     warn: Callable[[str], None]
     path_mode: str = "AUTO"  # bpy_extras.io_utils.path_reference's modes; COPY is copy_images
+    policy: WritePolicy = field(default_factory=WritePolicy)  # which files the copies may replace
     names: NameTable = field(init=False)
     materials: dict[int, Material] = field(default_factory=dict)
     copies: dict[str, ImageCopy] = field(default_factory=dict)  # target name -> copy
@@ -143,15 +147,9 @@ class MaterialTable:
             if refusal:
                 self.warn(f"material '{mat.name}': {refusal}; not copied")
                 return original or (self._relative(path) if raw else None)
-            name = os.path.basename(path)
-            stem, ext = os.path.splitext(name)
-            n = 1
-            # Two different images with one file name must not land on the same copy.
-            while name in self.copies and self.copies[name].source != path:
-                name = f"{stem}_{n}{ext}"
-                n += 1
+            data = None if exists else bytes(image.packed_file.data)
+            name = self._copy_name(mat, path, data)
             if name not in self.copies:
-                data = None if exists else bytes(image.packed_file.data)
                 self.copies[name] = ImageCopy(path, os.path.join(self.x_dir, name), data)
             return name
         if not exists:
@@ -159,6 +157,21 @@ class MaterialTable:
                       "disk; set Path Mode to Copy to write it beside the .x file")
             return self._relative(path) if raw else os.path.basename(path)
         return self._reference(raw, path, image)
+
+    def _copy_name(self, mat: bpy.types.Material, path: str, data: bytes | None) -> str:
+        """The file name the copy of ``path`` (or packed ``data``) gets beside the `.x` file: its
+        own, unless another image of this export has it or the policy keeps the file there
+        (write_policy: an output of the run, or another file), then the next free ``NAME_n``."""
+        given = next((n for n, c in self.copies.items() if c.source == path), None)
+        if given is not None:
+            return given
+        base = os.path.basename(path)
+        same = same_file(path) if data is None else same_bytes(data)
+        name, _ = free_name(self.x_dir, base, self.policy, same, taken=lambda n: n in self.copies)
+        if name != base and base not in self.copies:
+            self.warn(f"material '{mat.name}': '{os.path.join(self.x_dir, base)}' is another file or an "
+                      f"output, and is kept; the image '{path}' is copied as '{name}'")
+        return name
 
     def _reference(self, raw: str, path: str, image: bpy.types.Image) -> str:
         """How the file names ``path`` (``raw`` made absolute) for the Path Mode, with forward slashes.
@@ -284,30 +297,35 @@ def copy_refusal(image: bpy.types.Image, path: str) -> str | None:
     return None
 
 
-def copy_images(copies: dict[str, ImageCopy], warn: Callable[[str], None]) -> None:
+def copy_images(copies: dict[str, ImageCopy], warn: Callable[[str], None],
+                policy: WritePolicy | None = None) -> None:
     """Copy (or unpack) every image beside the `.x` file; failures are warnings, not errors.
 
     This is the one place that writes image files next to an export; ``copies`` maps target
-    file names to ``ImageCopy`` (``MaterialTable.copies`` builds them). Data whose first bytes
-    are not an image format's is never written (``copy_refusal`` has already warned for
-    images it refused). A file already there with the same bytes is left alone; one with other
-    bytes is replaced (the `.x` file names it) atomically, with a warning naming it.
+    file names to ``ImageCopy`` (``MaterialTable.copies`` builds them, with names the
+    ``policy`` allows). Data whose first bytes are not an image format's is never written
+    (``copy_refusal`` has already warned for images it refused). A file already there with the
+    same bytes is left alone; one with other bytes is replaced (atomically, with a warning)
+    only where the policy lets it (``x_convert --overwrite``).
     """
-    import filecmp
-
     from ..xfile_core.errors import XFileError
     from ..xfile_core.writer import write_atomically
 
+    policy = policy or WritePolicy()
     for copy in copies.values():
         src, dst = (os.path.normcase(os.path.abspath(p)) for p in (copy.source, copy.target))
         if copy.packed is None and src == dst:
             continue  # the image already sits beside the .x file
         try:
-            if os.path.exists(copy.target):
-                same = (_file_bytes(copy.target) == copy.packed if copy.packed is not None
-                        else filecmp.cmp(copy.source, copy.target, shallow=False))
-                if same:
-                    continue
+            same = same_file(copy.source) if copy.packed is None else same_bytes(copy.packed)
+            verdict = policy.verdict(copy.target, same)
+            if verdict == SAME:
+                continue
+            if verdict == TAKEN:  # it appeared after the name was chosen
+                warn(f"'{copy.target}' is another file or an output, and is kept; the image "
+                     f"'{copy.source}' is not copied")
+                continue
+            if verdict == REPLACE:
                 warn(f"replaced the existing '{copy.target}' with the image '{copy.source}'")
             data = copy.packed if copy.packed is not None else _file_bytes(copy.source)
             if image_files.image_format(data[:image_files.HEAD_BYTES]) is None:

@@ -33,6 +33,7 @@ import bpy
 import numpy as np
 
 from .. import axes
+from ..write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
 from . import armature
@@ -77,6 +78,7 @@ class SceneBuild:
     notes: dict[str, list[tuple[str, int]]] = field(default_factory=dict)
     copies: int = 0
     stats: ExportStats = field(default_factory=ExportStats)
+    policy: WritePolicy = field(default_factory=WritePolicy)  # which files image copies may replace
 
     def __post_init__(self) -> None:
         conv = axes.conversion(self.options.axis_forward, self.options.axis_up)
@@ -90,7 +92,8 @@ class SceneBuild:
         self.frame_names = NameTable("object", self.warn, self.encoding)
         self.mesh_names = NameTable("mesh", self.warn, self.encoding)
         copy = self.options.copy_images or self.options.path_mode == "COPY"
-        self.materials = MaterialTable(self.x_dir, copy, self.warn, path_mode=self.options.path_mode)
+        self.materials = MaterialTable(self.x_dir, copy, self.warn, path_mode=self.options.path_mode,
+                                       policy=self.policy)
         self.materials.names.encoding = self.encoding
 
     def note(self, kind: str, name: str, count: int = 1) -> None:

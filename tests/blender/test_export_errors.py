@@ -256,7 +256,7 @@ def test_packed_image_without_a_file(addon, clean_scene, xdir):
     assert (out / "paint.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_copy_images_keeps_an_identical_file_and_warns_before_replacing_another(addon, clean_scene, xdir):
+def test_copy_images_keeps_an_identical_file_and_never_replaces_another(addon, clean_scene, xdir):
     from test_export_roundtrip import make_image
 
     (xdir / "src").mkdir()
@@ -271,8 +271,32 @@ def test_copy_images_keeps_an_identical_file_and_warns_before_replacing_another(
     assert (out / "skin.png").stat().st_mtime_ns == first.st_mtime_ns
     (out / "skin.png").write_bytes(b"someone else's texture")
     result = export(addon, out / "a.x", copy_images=True)
-    assert result.warnings == [f"replaced the existing '{out / 'skin.png'}' with the image "
-                               f"'{xdir / 'src' / 'skin.png'}'"]
-    assert (out / "skin.png").read_bytes() == (xdir / "src" / "skin.png").read_bytes()
-    assert sorted(os.listdir(out)) == ["a.x", "skin.png"]  # no temporary file left behind
-    assert oct((out / "skin.png").stat().st_mode & 0o777) != oct(0o600)
+    assert result.warnings == [f"material 'Red': '{out / 'skin.png'}' is another file or an output, and is "
+                               f"kept; the image '{xdir / 'src' / 'skin.png'}' is copied as 'skin_1.png'"]
+    assert (out / "skin.png").read_bytes() == b"someone else's texture"
+    assert (out / "skin_1.png").read_bytes() == (xdir / "src" / "skin.png").read_bytes()
+    (m,) = read(addon, out / "a.x").all_meshes()
+    assert m.material_list.materials[0].texture_filename == "skin_1.png"
+    assert sorted(os.listdir(out)) == ["a.x", "skin.png", "skin_1.png"]  # no temporary file left behind
+    assert oct((out / "skin_1.png").stat().st_mode & 0o777) != oct(0o600)
+
+
+def test_a_copied_image_never_replaces_the_export_itself(addon, clean_scene, xdir):
+    """A texture file named like the output (``tex/c.x``, a PNG) is copied under another name."""
+    from test_export_roundtrip import make_image
+
+    (xdir / "tex").mkdir()
+    png = make_image(xdir / "tex" / "skin.png", (1.0, 0.0, 0.0, 1.0))
+    os.rename(xdir / "tex" / "skin.png", xdir / "tex" / "c.x")
+    png.filepath = str(xdir / "tex" / "c.x")
+    png.reload()
+    assert tuple(png.size) == (4, 4)
+    cube_object("Box").data.materials.append(principled("Red", image=png))
+    out = xdir / "out"
+    out.mkdir()
+    result = bpy.ops.export_scene.directx_x(filepath=str(out / "c.x"), path_mode="COPY")
+    assert result == {"FINISHED"}
+    assert (out / "c.x").read_bytes()[:4] == b"xof "
+    assert (out / "c_1.x").read_bytes() == (xdir / "tex" / "c.x").read_bytes()
+    (m,) = read(addon, out / "c.x").all_meshes()
+    assert m.material_list.materials[0].texture_filename == "c_1.x"
