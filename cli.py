@@ -7,20 +7,24 @@ the codec's lossless tree only; every other pair goes through Blender's scene:
 our importer then Blender's exporter, or Blender's importer then our exporter.
 
 Inputs are files, folders (searched recursively), quoted globs (expanded here, as
-``blender -c`` on Windows needs) and ``@LIST`` files (one path a line). Outputs never
-replace an input, and an existing output is skipped unless ``--overwrite``.
-``--jobs N`` hands the files to N worker processes (:mod:`.cli_workers`).
+``blender -c`` on Windows needs) and ``@LIST`` files (one path a line): :mod:`.cli_inputs`.
+Outputs never replace an input, and an existing output is skipped unless ``--overwrite``;
+Blender's exporters write through :mod:`.cli_outputs`, so that a failed write leaves the old
+output whole, and no file written beside an output (copied images, a glTF's ``.bin``)
+replaces another output or input of the run (write_policy). ``--jobs N`` hands the files to
+N worker processes (:mod:`.cli_workers`).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
-import glob
 import json
 import os
+import re
 import shutil
 import sys
+import tempfile
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
@@ -28,13 +32,16 @@ from pathlib import Path
 
 import bpy
 
-X_EXT = ".x"
-FPE_EXT = ".fpe"  # FPS Creator / GameGuru entities: read (their model as the game shows it), not written
-# Extensions Blender itself reads and writes, and how.
-BLENDER_FORMATS = (".blend", ".glb", ".gltf", ".fbx", ".obj")
+# FPS Creator / GameGuru entities (FPE_EXT) are read (their model as the game shows it), not
+# written; BLENDER_FORMATS are the extensions Blender itself reads and writes.
+from .cli_inputs import BLENDER_FORMATS, FPE_EXT, X_EXT, expand_inputs, readable_extensions
+from .file_checks import check_start, not_regular
+from .write_policy import WritePolicy, path_key
+
 FORMATS = ("txt", "bin", "tzip", "bzip")
 PATH_MODES = ("auto", "absolute", "relative", "match", "strip", "copy")
-_GLOB_CHARS = set("*?[")
+__all__ = ["BLENDER_FORMATS", "FPE_EXT", "X_EXT", "expand_inputs", "main", "output_path",
+           "readable_extensions"]
 
 USAGE = """\
 x_convert [--format txt|bin|tzip|bzip] [--float 32|64] [--target T] [--to EXT] [--out-dir DIR] INPUTS...
@@ -75,6 +82,12 @@ class Task:
     target: str = "D3DX"  # the consumer of .x files exported from a Blender scene (exporter/targets.py)
     import_kw: dict = field(default_factory=dict)  # ImportOptions of the animation flags
     export_kw: dict = field(default_factory=dict)  # ExportOptions of the animation flags
+    # What files written beside the output may replace (write_policy): others only with
+    # --overwrite, never the run's inputs and outputs (listed in reserved_file) nor files
+    # written since the run began (since_ns).
+    overwrite: bool = False
+    reserved_file: str = ""
+    since_ns: int = 0
 
 
 @dataclass
@@ -165,68 +178,7 @@ def animation_options(args: argparse.Namespace) -> tuple[dict, dict]:
              **({} if args.one_timeline is None else {"one_timeline": args.one_timeline})})
 
 
-# --- inputs --------------------------------------------------------------------------------------
-
-
-def readable_extensions(to: str, entities: bool = False) -> tuple[str, ...]:
-    """The extensions a folder is searched for: whatever converts to ``to``; with ``entities``
-    the entity files (``.fpe``) alone, which name the models."""
-    if entities:
-        return (FPE_EXT,)
-    return (X_EXT, *BLENDER_FORMATS) if to == X_EXT else (X_EXT,)
-
-
-def _walk(folder: Path, exts: tuple[str, ...], skip: Path | None = None) -> list[Path]:
-    """Every file below ``folder`` with one of ``exts`` (any case), in sorted order; nothing below
-    ``skip`` (the output folder, so that a second run does not convert its own outputs)."""
-    files = []
-    skip_key = _key(skip) if skip is not None else None
-    for root, dirs, names in os.walk(folder):
-        dirs[:] = sorted(d for d in dirs if _key(Path(root) / d) != skip_key)
-        files.extend(Path(root) / n for n in sorted(names) if os.path.splitext(n)[1].lower() in exts)
-    return files
-
-
-def expand_inputs(args: list[str], to: str, out_dir: Path | None = None, entities: bool = False
-                  ) -> tuple[list[tuple[Path, Path | None]], list[tuple[str, str]]]:
-    """(input file, the folder argument it was found under or None) in order, and (argument, problem).
-
-    Folders are walked recursively in sorted order (``out_dir`` left out); globs are expanded;
-    ``@LIST`` reads one path a line (blank lines and ``#`` comments skipped), relative to the
-    current folder.
-    """
-    found: list[tuple[Path, Path | None]] = []
-    problems: list[tuple[str, str]] = []
-    exts = readable_extensions(to, entities)
-    pending = list(args)
-    lists: set[str] = set()
-    while pending:
-        arg = pending.pop(0)
-        if arg.startswith("@") and len(arg) > 1:
-            if _key(Path(arg[1:])) in lists:
-                problems.append((arg, "the list names itself"))
-                continue
-            lists.add(_key(Path(arg[1:])))
-            try:
-                text = Path(arg[1:]).read_text(encoding="utf-8-sig")
-            except OSError as e:
-                problems.append((arg, f"cannot read the list: {e.strerror or e}"))
-                continue
-            lines = [ln.strip() for ln in text.splitlines()]
-            pending[:0] = [ln for ln in lines if ln and not ln.startswith("#")]
-            continue
-        path = Path(arg)
-        if path.is_dir():
-            found.extend((f, path) for f in _walk(path, exts, out_dir))
-            continue
-        if not path.exists() and _GLOB_CHARS & set(arg):
-            matches = sorted(glob.glob(arg, recursive=True))
-            if not matches:
-                problems.append((arg, "no file matches"))
-            pending[:0] = matches
-            continue
-        found.append((path, None))
-    return found, problems
+# --- outputs ------------------------------------------------------------------------------------
 
 
 def strip_encoding(stem: str) -> str:
@@ -263,9 +215,7 @@ def _same_dir(a: Path, b: Path) -> bool:
     return os.path.normcase(os.path.abspath(a)) == os.path.normcase(os.path.abspath(b))
 
 
-def _key(path: Path) -> str:
-    """A path as the file system compares it."""
-    return os.path.normcase(os.path.realpath(path))
+_key = path_key  # a path as the file system compares it
 
 
 def _has_encoding(src: Path) -> bool:
@@ -299,6 +249,10 @@ def plan(args: argparse.Namespace) -> list[Task | Record]:
     for src, root in found:
         dst = Path(args.output) if args.output else output_path(src, args.to or X_EXT, out_dir,
                                                                   args.format, root)
+        odd = not_regular(src)  # a named pipe or a device: never opened, no worker started for it
+        if odd:
+            items.append(Record(str(src), str(dst), "failed", odd))
+            continue
         k = _key(dst)
         if not args.output and k == _key(src):  # NAME.bzip.x again to bzip: it is its own output
             items.append(Record(str(src), str(dst), "skipped", f"its name already says {args.format}"))
@@ -328,8 +282,32 @@ def plan(args: argparse.Namespace) -> list[Task | Record]:
         import_kw, export_kw = animation_options(args)
         planned[k] = len(items)
         items.append(Task(str(src), str(dst), args.format, int(args.float_size), path_mode, args.target,
-                          import_kw, export_kw))
+                          import_kw, export_kw, overwrite=bool(args.overwrite)))
     return items
+
+
+def reserved_paths(items: list[Task | Record], args: argparse.Namespace) -> list[str]:
+    """The path keys of the run's inputs and outputs (and its report): nothing written beside an
+    output may replace them."""
+    paths = [p for it in items for p in ((it.src, it.dst) if isinstance(it, Task) else (it.input, it.output))
+             if p]
+    if args.report:
+        paths.append(args.report)
+    return sorted({_key(Path(p)) for p in paths})
+
+
+_RESERVED: dict[str, frozenset[str]] = {}  # reserved_file -> its paths, read once per process
+
+
+def task_policy(task: Task) -> WritePolicy:
+    """The write policy of a task: what the files written beside its output may replace."""
+    reserved = frozenset()
+    if task.reserved_file:
+        reserved = _RESERVED.get(task.reserved_file)
+        if reserved is None:
+            with open(task.reserved_file, encoding="utf-8") as fh:
+                reserved = _RESERVED[task.reserved_file] = frozenset(json.load(fh))
+    return WritePolicy(task.overwrite, reserved, task.since_ns or None)
 
 
 # --- running -------------------------------------------------------------------------------------
@@ -352,8 +330,25 @@ def main(argv: list[str]) -> int:
         return 2
     if args.out_dir:
         Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    # Files changed since (this run's, or someone else's meanwhile) are never replaced by files
+    # written beside an output; the margin covers the file system's coarser clock.
+    since = time.time_ns() - 50_000_000
     items = plan(args)
     tasks = [t for t in items if isinstance(t, Task)]
+    with tempfile.TemporaryDirectory(prefix="x_convert-") as scratch:
+        reserved = os.path.join(scratch, "reserved.json")
+        with open(reserved, "w", encoding="utf-8") as fh:
+            json.dump(reserved_paths(items, args), fh)
+        for t in tasks:
+            t.reserved_file, t.since_ns = reserved, since
+        try:
+            return _run(args, items, tasks)
+        finally:
+            _RESERVED.pop(reserved, None)
+
+
+def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]) -> int:
+    """Convert the planned tasks, print a line each and the summary; the exit code."""
     total = len(items)
     progress = Progress(total)
     records: list[Record] = []
@@ -429,11 +424,11 @@ def _print_record(rec: Record, verbose: bool = False) -> None:
 
 def _write_report(path: Path, records: list[Record]) -> None:
     """The JSON report: one record per input, in input order where the inputs were given."""
+    from .xfile_core.atomic import write_atomically
+
     data = {"version": 1, "records": [asdict(r) for r in records]}
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomically(path, [(json.dumps(data, indent=1) + "\n").encode("utf-8")])
 
 
 class Progress:
@@ -504,7 +499,8 @@ def convert_task(task: Task, verbose: bool = False) -> Record:
     try:
         with quiet_stdout(not verbose):
             rec.warnings, rec.counts = convert(Path(task.src), Path(task.dst), task.fmt, task.float_size,
-                                               task.import_kw, task.export_kw, task.target, task.path_mode)
+                                               task.import_kw, task.export_kw, task.target, task.path_mode,
+                                               task_policy(task))
     except ConversionError as e:
         rec.status, rec.reason = "failed", str(e)
     except Exception as e:  # one broken file must not stop the batch; the traceback says where
@@ -515,12 +511,18 @@ def convert_task(task: Task, verbose: bool = False) -> Record:
 
 
 def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import_kw: dict | None = None,
-            export_kw: dict | None = None, target: str = "D3DX",
-            path_mode: str = "AUTO") -> tuple[list[str], dict[str, int]]:
-    """Convert one file; returns (warnings, counts), raises ConversionError with the reason to print."""
+            export_kw: dict | None = None, target: str = "D3DX", path_mode: str = "AUTO",
+            policy: WritePolicy | None = None) -> tuple[list[str], dict[str, int]]:
+    """Convert one file; returns (warnings, counts), raises ConversionError with the reason to print.
+
+    ``policy``: what files written beside the output (copied images, a glTF's ``.bin``) may
+    replace (write_policy; by default nothing but identical copies)."""
     s_ext, d_ext = src.suffix.lower(), dst.suffix.lower()
-    if not src.is_file():
+    if not os.path.lexists(src) or not src.exists():
         raise ConversionError("no such file")
+    odd = not_regular(src)
+    if odd:
+        raise ConversionError(odd)
     if d_ext == FPE_EXT:
         raise ConversionError("entities (.fpe) are read, not written: export the model, --to .x")
     if X_EXT not in (s_ext, d_ext) and s_ext != FPE_EXT:
@@ -532,20 +534,33 @@ def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import
         raise ConversionError("the output would replace the input")
     if s_ext == FPE_EXT and _key(dst) == _entity_model_key(src):
         raise ConversionError(f"the output would replace the entity's model {dst}")
-    dst.parent.mkdir(parents=True, exist_ok=True)
+    from .cli_outputs import OutputError
     from .xfile_core import XFileError
 
+    policy = policy or WritePolicy()
     try:
+        check_start(src, s_ext == X_EXT)  # before any Blender work: empty or foreign files fail at once
+        dst.parent.mkdir(parents=True, exist_ok=True)
         if s_ext == d_ext == X_EXT:
-            return _x_to_x(src, dst, fmt, float_size)
+            return _x_to_x(src, dst, fmt, float_size, path_mode, policy)
         bpy.ops.wm.read_homefile(use_empty=True)
         warnings, counts = _load(src, import_kw or {})
-        more, written = _save(dst, fmt, float_size, export_kw or {}, target, path_mode)
+        more, written = _save(dst, fmt, float_size, export_kw or {}, target, path_mode, policy)
         return warnings + more, written or counts
-    except (XFileError, OSError) as e:
+    except (XFileError, OSError, OutputError) as e:
         raise ConversionError(str(e)) from e
     except RuntimeError as e:  # a Blender operator failed; its report is the message
-        raise ConversionError(str(e).strip().replace("\n", " ")) from e
+        raise ConversionError(operator_error(str(e))) from e
+
+
+def operator_error(report: str) -> str:
+    """A failed Blender operator's report in one line; a Python traceback in it (glTF and FBX
+    report their exceptions so) becomes its exception line."""
+    lines = [ln.strip() for ln in report.strip().splitlines() if ln.strip()]
+    if not any(ln.startswith("Error: Python: Traceback") or ln.startswith("Traceback (") for ln in lines):
+        return " ".join(lines)
+    raised = [ln for ln in lines if re.match(r"[A-Za-z_][\w.]*(Error|Exception)\b[^:]*:", ln)]
+    return "Blender's exporter or importer failed: " + (raised[-1] if raised else lines[-1])
 
 
 def _entity_model_key(src: Path) -> str | None:
@@ -574,13 +589,17 @@ def tree_counts(objects) -> dict[str, int]:
     return counts
 
 
-def _x_to_x(src: Path, dst: Path, fmt: str, float_size: int) -> tuple[list[str], dict[str, int]]:
+def _x_to_x(src: Path, dst: Path, fmt: str, float_size: int, path_mode: str = "AUTO",
+            policy: WritePolicy | None = None) -> tuple[list[str], dict[str, int]]:
+    from .cli_textures import rewrite_textures
     from .xfile_core import read_tree, write_tree
 
-    # The tree keeps every object, even those the model does not type, so nothing is lost.
+    # The tree keeps every object, even those the model does not type, so nothing is lost; only
+    # a Path Mode other than auto rewrites (and with copy, copies) the textures it names.
     tree = read_tree(str(src))
+    notes = rewrite_textures(tree, src, dst, path_mode, policy or WritePolicy())
     write_tree(str(dst), tree, format=fmt, float_size=float_size)
-    return list(getattr(tree, "warnings", [])), tree_counts(tree.objects)
+    return list(getattr(tree, "warnings", [])) + notes, tree_counts(tree.objects)
 
 
 def _load(src: Path, import_kw: dict) -> tuple[list[str], dict[str, int]]:
@@ -608,26 +627,36 @@ def _load(src: Path, import_kw: dict) -> tuple[list[str], dict[str, int]]:
 
 
 def _save(dst: Path, fmt: str, float_size: int, export_kw: dict, target: str = "D3DX",
-          path_mode: str = "AUTO") -> tuple[list[str], dict[str, int]]:
+          path_mode: str = "AUTO", policy: WritePolicy | None = None) -> tuple[list[str], dict[str, int]]:
     ext = dst.suffix.lower()
+    policy = policy or WritePolicy()
     if ext == X_EXT:
         from .exporter import export_file
         from .exporter.targets import options_for
 
         # The target's options, with the encoding, texture paths and animation flags asked for.
         options = options_for(target, format=fmt, float_size=float_size, path_mode=path_mode, **export_kw)
-        result = export_file(bpy.context, str(dst), options)
+        result = export_file(bpy.context, str(dst), options, policy)
         counts = {k: getattr(result, k) for k in ("frames", "meshes", "vertices", "faces", "materials")}
         return list(result.warnings), counts
-    if ext == ".blend":
-        bpy.ops.wm.save_as_mainfile(filepath=str(dst), copy=True)
-    elif ext in (".glb", ".gltf"):
-        gltf_format = 'GLB' if ext == ".glb" else 'GLTF_SEPARATE'
-        bpy.ops.export_scene.gltf(filepath=str(dst), export_format=gltf_format)
-    elif ext == ".fbx":
-        bpy.ops.export_scene.fbx(filepath=str(dst))
-    elif ext == ".obj":
-        bpy.ops.wm.obj_export(filepath=str(dst))
+    from .cli_outputs import Staged
+
+    # Blender's exporters write in place: to a temporary name here, checked, then renamed.
+    staged = Staged(dst, policy)
+    try:
+        path = str(staged.path)
+        if ext == ".blend":
+            bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+        elif ext in (".glb", ".gltf"):
+            gltf_format = 'GLB' if ext == ".glb" else 'GLTF_SEPARATE'
+            bpy.ops.export_scene.gltf(filepath=path, export_format=gltf_format)
+        elif ext == ".fbx":
+            bpy.ops.export_scene.fbx(filepath=path)
+        elif ext == ".obj":
+            bpy.ops.wm.obj_export(filepath=path)
+        staged.commit()
+    finally:
+        staged.discard()
     return [], {}
 
 

@@ -6,8 +6,9 @@ or ``blender -b -c x_convert --worker`` inside a Blender binary. It reads one JS
 line on stdin and answers each with one line ``RESULT_PREFIX + JSON record`` on its
 stdout; whatever else is printed there (Blender's start-up lines) is ignored, and its
 file descriptor 1 is pointed at nowhere while it converts. A worker that dies (a crash
-in Blender, a kill) fails the file it held, with the exit code, and a new worker takes
-its place for the files still to do.
+in Blender, a kill) fails the file it held, with the exit code, the temporary files it was
+writing are removed (the old output was never touched), and a new worker takes its place
+for the files still to do.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from pathlib import Path
 import bpy
 
 from .cli import Record, Task, convert_task
+from .cli_outputs import remove_leftovers
 
 READY = "@@x_convert ready"
 RESULT_PREFIX = "@@x_convert result "
@@ -190,7 +192,10 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         if watchdog is not None:
             watchdog.cancel()
         if line is None:
+            pid = worker.proc.pid
             reason = worker.exit_reason()
+            # What it was writing is in the output's folder under temporary names with its pid.
+            remove_leftovers(Path(task.dst).parent, pid)
             what = (f"took longer than {timeout:g} s and its worker was stopped" if timed_out
                     else f"the worker converting it died ({reason})")
             out.put(Record(task.src, task.dst, "failed", f"{what}; a new worker goes on with the rest"))

@@ -272,6 +272,7 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
         return [self.filepath]
 
     def execute(self, context):
+        from .file_checks import not_regular
         from .importer import import_file
         from .importer.fpe import import_fpe
         from .xfile_core import XFileError
@@ -285,6 +286,9 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
         try:
             for i, path in enumerate(paths):
                 try:
+                    odd = not_regular(path)  # a named pipe or a device would block the read
+                    if odd:
+                        raise XFileError(odd, source=path)
                     # One bar over all files: file i fills the range [i, i + 1].
                     load = import_fpe if path.lower().endswith(".fpe") else import_file
                     result = load(context, path, options, progress=lambda f, i=i: wm.progress_update(i + f))
