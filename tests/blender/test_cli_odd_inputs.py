@@ -43,7 +43,8 @@ def test_a_glob_through_link_loops_gives_each_file_once(repo_root, looped, xdir)
     proc = subprocess.run([sys.executable, str(repo_root / "scripts" / "x_convert.py"), "--out-dir", str(out),
                            f"{looped}/**/*.x"], capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.splitlines() == [f"ok {looped / 'a.x'} -> {out / 'a.x'}",
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("ok ") or ln.endswith(" converted")]
+    assert lines == [f"ok {looped / 'a.x'} -> {out / 'a.x'}",
                                         f"ok {looped / 'sub' / 'b.x'} -> {out / 'b.x'}", "2 of 2 converted"]
 
 

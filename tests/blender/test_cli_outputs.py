@@ -6,6 +6,7 @@ unless --overwrite."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -137,24 +138,28 @@ def test_output_names_of_up_to_255_bytes(addon, capsys, xdir, length):
 
 def test_companions_never_replace_another_file(addon, capsys, sample_x, xdir):
     """A glTF's images and an OBJ's .mtl, named by Blender's exporters, go beside another file of
-    the same name (older, not this run's) under a free name, and the output names that one."""
+    the same name under a free name, and the output names that one."""
     import json
 
     for name in (sample_x.name, "checker.bmp"):
         shutil.copy(sample_x.parent / name, xdir / name)
+    # The image's name is the glTF exporter's choice (checker.png; 5.3 keeps checker.bmp.png).
+    assert run(addon, capsys, "--to", ".gltf", "--out-dir", xdir / "probe", xdir / "sample.x")[0] == 0
+    (image,) = [im["uri"] for im in json.loads((xdir / "probe" / "sample.gltf").read_text())["images"]]
+    stem, ext = os.path.splitext(image)
     out = xdir / "out"
     out.mkdir()
-    for name in ("checker.png", "sample.mtl"):
+    for name in (image, "sample.mtl"):
         (out / name).write_bytes(b"someone else's file")
     rc, lines = run(addon, capsys, "--to", ".gltf", "--out-dir", out, xdir / "sample.x")
     assert rc == 0, lines
     rc, lines = run(addon, capsys, "--to", ".obj", "--out-dir", out, xdir / "sample.x")
     assert rc == 0, lines
-    assert (out / "checker.png").read_bytes() == b"someone else's file"
+    assert (out / image).read_bytes() == b"someone else's file"
     assert (out / "sample.mtl").read_bytes() == b"someone else's file"
     doc = json.loads((out / "sample.gltf").read_text())
-    assert [im["uri"] for im in doc["images"]] == ["checker_1.png"]
-    assert (out / "checker_1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [im["uri"] for im in doc["images"]] == [f"{stem}_1{ext}"]
+    assert (out / f"{stem}_1{ext}").read_bytes() == (xdir / "probe" / image).read_bytes()
     assert [b["uri"] for b in doc["buffers"]] == ["sample.bin"]
     assert "mtllib sample_1.mtl\n" in (out / "sample.obj").read_text()
     assert "newmtl Skin" in (out / "sample_1.mtl").read_text()
