@@ -60,7 +60,6 @@ class Staged:
             self.path = self.dir / self.dst.name
         else:
             self.path = self.folder / (self.token + self.ext)
-        self.placed: list[Path] = []  # companions renamed into place, in order
 
     # --- what was written --------------------------------------------------------------------
 
@@ -112,7 +111,6 @@ class Staged:
             for p, target in moving:
                 os.chmod(p, file_mode(str(target)))
                 os.replace(p, target)
-                self.placed.append(target)
             os.chmod(main, file_mode(str(self.dst)))
             os.replace(main, self.dst)
             fsync_folder(str(self.folder))
