@@ -440,7 +440,7 @@ def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
     obs = list(playing.values())
     by_ptr = {o.as_pointer(): o for o in obs}
     fps = scene.render.fps / scene.render.fps_base
-    names = NameTable("animation", build.warn)
+    names = NameTable("animation", build.warn, build.encoding, build.name_rule)
     before, sub = scene.frame_current, scene.frame_subframe
     dg = context.evaluated_depsgraph_get()
     file_tps: list[int | None] = []

@@ -1,20 +1,25 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""`.x` identifiers: make Blender names safe and unique; the changed names are reported in one line."""
+"""`.x` identifiers: make Blender names safe and unique; the changed names are reported in one line.
+
+What the readers accept in a name was measured with the readers of ``../shared/tools/clients``
+and Assimp (README, "Names"): every one reads any byte in a binary name; in text, Wine's
+d3dxof (D3DX) reads only ``A-Z a-z 0-9 _ -``, Irrlicht and Assimp anything but spaces, and
+this add-on's own reader letters, digits, ``_``, ``-`` and ``.`` (``-`` and ``.`` not first)
+and the bytes of other scripts. A name keeps what the readers of the export's target read in
+its encoding and what our reader reads back (binary names stay text names too, so that the
+file converts to text): :class:`NameRule`.
+"""
 
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from ..xfile_core.errors import XFileError
-from ..xfile_core.strings import XString, raw_bytes
+from ..xfile_core.strings import XString, label, raw_bytes, reads_as_name
 from .custom_data import file_name
-
-# FORMAT.md §2.1: writers stick to [A-Za-z_][A-Za-z0-9_]* (Wine and Assimp accept more,
-# but D3DX-era loaders do not). Letters and digits of other scripts are kept too (Japanese
-# tools write Shift-JIS names), when the file's text encoding can hold them.
-_VALID = re.compile(r"[^\W\d]\w*\Z")
-_BAD_CHAR = re.compile(r"[^\w]")
 
 
 def _encodable(text: str, encoding: str) -> bool:
@@ -33,14 +38,76 @@ RESERVED = frozenset({
     "VOID", "STRING", "UNICODE", "CSTRING", "BYTE", "ULONGLONG", "LPSTR",
 })
 
+_WORD = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_")
+# Targets read by Wine's d3dxof or a loader like it (Dark Basic Pro's ConvX, XNA's importer,
+# MikuMikuDance): no '.' in a text name.
+D3DXOF_TARGETS = frozenset({"D3DX", "GAMEGURU", "XNA", "MMD"})
+WHO_NO_DOT = "D3DX (Wine's d3dxof) reads in no text name"
+WHO_NO_PUNCTUATION = "D3DX, Panda3D and io_scene_x's own reader read in no name"
+WHO_NO_PARENS = "D3DX and io_scene_x's own reader read in no name"
 
-def make_safe(name: str, encoding: str = "utf-8") -> str:
-    """``name`` with every character that is no letter, digit or ``_`` (or that ``encoding``
-    cannot hold) replaced by ``_``, no leading digit, and not a reserved word."""
-    safe = _BAD_CHAR.sub("_", name)
-    if not safe.isascii():
-        safe = "".join(c if c.isascii() or _encodable(c, encoding) else "_" for c in safe)
-    if not safe or safe[0].isdigit():
+
+@dataclass(frozen=True)
+class NameRule:
+    """The ASCII punctuation names keep beyond letters, digits and ``_`` (never first), and
+    why a '.' is changed where it is not kept."""
+
+    punctuation: frozenset = frozenset("-.")
+    no_dot: str = ""  # the reason a '.' is changed ("" while it is kept)
+
+
+WIDE = NameRule()  # Irrlicht, Assimp, every binary file: what our own reader reads
+D3DXOF_TEXT = NameRule(frozenset("-"), WHO_NO_DOT)
+
+
+def name_rule(target: str, fmt: str) -> NameRule:
+    """The rule for an export to ``target`` (exporter/targets.py) in encoding ``fmt``."""
+    return D3DXOF_TEXT if target in D3DXOF_TARGETS and fmt in ("txt", "tzip") else WIDE
+
+
+def _kept_char(c: str, rule: NameRule, encoding: str) -> bool:
+    if c in _WORD or c in rule.punctuation:
+        return True
+    if c.isascii():
+        return False
+    # Other scripts are bytes to every reader that reads them: kept where the encoding holds them,
+    # but not spaces and control characters (U+3000, U+00A0 end a name for a reader that splits at them).
+    return unicodedata.category(c)[0] not in "ZC" and _encodable(c, encoding)
+
+
+def why_changed(name: str, rule: NameRule = WIDE, encoding: str = "utf-8") -> str | None:
+    """Why ``name`` cannot be written as it is under ``rule`` (None: it can)."""
+    if not name:
+        return "is empty"
+    if name.upper() in RESERVED:
+        return "is a reserved word of the .x format"
+    for c in name:
+        if _kept_char(c, rule, encoding):
+            continue
+        if c == ".":
+            return f"has '.', which {rule.no_dot}"
+        if c.isspace():
+            return "has a space, which ends a name in .x text"
+        if c in "()":
+            return f"has '{c}', which {WHO_NO_PARENS}"
+        if c.isascii():
+            return f"has {c!r}, which {WHO_NO_PUNCTUATION}"
+        if unicodedata.category(c)[0] in "ZC":
+            return f"has {c!r} (U+{ord(c):04X}), a space or control character"
+        return f"has {c!r}, which cannot be written in {label(encoding)}"
+    if name[0] in "-.":
+        return f"starts with '{name[0]}', which io_scene_x's own reader does not read"
+    if not reads_as_name(name.encode("utf-8")):
+        return "would be read as a number"
+    return None
+
+
+def make_safe(name: str, encoding: str = "utf-8", rule: NameRule = WIDE) -> str:
+    """``name`` with every character ``rule`` does not keep (or ``encoding`` cannot hold)
+    replaced by ``_``, a ``_`` before a leading '-' or '.' or a name read as a number, and not
+    a reserved word."""
+    safe = "".join(c if _kept_char(c, rule, encoding) else "_" for c in name)
+    if not safe or safe[0] in "-." or not reads_as_name(safe.encode("utf-8")):
         safe = "_" + safe
     if safe.upper() in RESERVED:
         safe += "_"
@@ -71,10 +138,12 @@ def full_name(id_block) -> str:
 class NameTable:
     """Gives each Blender name of one kind (frames, meshes, materials) a unique valid identifier."""
 
-    def __init__(self, kind: str, warn: Callable[[str], None], encoding: str = "utf-8") -> None:
+    def __init__(self, kind: str, warn: Callable[[str], None], encoding: str = "utf-8",
+                 rule: NameRule = WIDE) -> None:
         self.kind = kind
         self.warn = warn
         self.encoding = encoding  # the export's text encoding: names it cannot hold are made safe
+        self.rule = rule  # what the export's target reads in its encoding
         self._used: set[str] = set()
         self._given: dict[object, str] = {}
 
@@ -85,9 +154,9 @@ class NameTable:
         if key in self._given:
             return self._given[key]
         # A name with the file's own bytes (XString) reads back as it did; no reserved word does.
-        keep = name.upper() not in RESERVED and (isinstance(name, XString) or (
-            _VALID.match(name) is not None and (name.isascii() or _encodable(name, self.encoding))))
-        base = name if keep else make_safe(name, self.encoding)
+        why = None if isinstance(name, XString) and name.upper() not in RESERVED else \
+            why_changed(name, self.rule, self.encoding)
+        base = name if why is None else make_safe(name, self.encoding, self.rule)
         out = base
         n = 1
         while out in self._used:
@@ -96,8 +165,7 @@ class NameTable:
         self._used.add(out)
         self._given[key] = out
         if out != name and not quiet:
-            why = ("is a reserved word of the .x format" if name.upper() in RESERVED
-                   else "is not a valid .x identifier" if base != name else "is already used")
+            why = why or "is already used"
             # A collector that sums renames up (exporter._Warnings) gets them one by one.
             renamed = getattr(self.warn, "renamed", None)
             if renamed is not None:
@@ -124,6 +192,6 @@ def renames_summary(renames: list[tuple[str, str, str, str]]) -> str:
     for kind, *_ in renames:
         kinds[kind] = kinds.get(kind, 0) + 1
     per_kind = ", ".join(f"{n} {_plural(kind) if n > 1 else kind}" for kind, n in kinds.items())
-    kind, name, out, _ = renames[0]
+    kind, name, out, why = renames[0]
     return (f"{len(renames)} names changed to valid, unique .x identifiers ({per_kind}), "
-            f"e.g. {kind} '{name}' written as '{out}'")
+            f"e.g. {kind} '{name}' written as '{out}' (it {why})")

@@ -8,6 +8,9 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class ExportOptions:
+    # The consumer the file is for (exporter/targets.py): it sets the other options, and the
+    # names it keeps (exporter/names.py).
+    target: str = "D3DX"
     # The inverse of the importer's conversion with the same strings: Blender (x, y, z) -> file (x, z, y).
     axis_forward: str = "-Z"
     axis_up: str = "Y"

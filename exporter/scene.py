@@ -40,7 +40,7 @@ from . import mesh as mesh_mod
 from .custom_data import CustomData, export_encoding
 from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
 from .materials import MaterialTable
-from .names import NameTable, full_name
+from .names import NameTable, full_name, name_rule
 from .options import ExportOptions
 from .realize import Realizer
 
@@ -87,11 +87,13 @@ class SceneBuild:
         self.flip = axes.flips_winding(conv)
         self.encoding = export_encoding(self.context, self.options.text_encoding)
         self.custom = CustomData(self.context, self.warn)
-        self.frame_names = NameTable("object", self.warn, self.encoding)
-        self.mesh_names = NameTable("mesh", self.warn, self.encoding)
+        self.name_rule = name_rule(self.options.target, self.options.format)
+        self.frame_names = NameTable("object", self.warn, self.encoding, self.name_rule)
+        self.mesh_names = NameTable("mesh", self.warn, self.encoding, self.name_rule)
         copy = self.options.copy_images or self.options.path_mode == "COPY"
         self.materials = MaterialTable(self.x_dir, copy, self.warn, path_mode=self.options.path_mode)
         self.materials.names.encoding = self.encoding
+        self.materials.names.rule = self.name_rule
 
     def note(self, kind: str, name: str, count: int = 1) -> None:
         """Remember one case of ``kind`` (see ``_NOTES``), told once by :meth:`flush_notes`."""

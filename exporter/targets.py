@@ -77,4 +77,4 @@ def target_values(key: str) -> dict[str, object]:
 
 def options_for(key: str, **changes) -> ExportOptions:
     """ExportOptions of target ``key``, with ``changes`` (the user's own choices) on top."""
-    return dataclasses.replace(ExportOptions(), **{**target_values(key), **changes})
+    return dataclasses.replace(ExportOptions(), target=key, **{**target_values(key), **changes})

@@ -43,6 +43,18 @@ _PAIR = rb"[\x81-\x9f\xe0-\xfc][\x40-\x7e\x80-\xfc]"
 NAME_BYTES = rb"(?:[A-Za-z0-9_]|" + _PAIR + rb"|[\x80-\xff])(?:[A-Za-z0-9_\-.]|" + _PAIR + rb"|[\x80-\xff])*"
 SINGLE_BYTE_NAME_BYTES = rb"(?:[A-Za-z0-9_]|[\x80-\xff])(?:[A-Za-z0-9_\-.]|[\x80-\xff])*"
 _HIGH_RUN = re.compile(rb"[\x80-\xff]+")
+# The bytes a text number is made of: a word that starts with a digit is read as a number up
+# to the first other byte, and as a name only when that byte can continue a name ('3dsBox',
+# '02_-_Default', '3号機'; not '12', '1e5' or '1-2').
+_NUMBER_RUN = re.compile(rb"[0-9.eE+\-]*")
+
+
+def reads_as_name(raw: bytes) -> bool:
+    """Whether the bytes of a text word that fits ``NAME_BYTES`` are read as a name, not a number."""
+    if not raw[:1].isdigit():
+        return True
+    rest = raw[_NUMBER_RUN.match(raw).end():]
+    return bool(rest) and (rest[0] >= 0x80 or rest[:1].isalpha() or rest[:1] == b"_")
 
 
 def is_utf8(raw: bytes) -> bool:

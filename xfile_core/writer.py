@@ -22,7 +22,7 @@ from .errors import XFileError
 from .header import FLOAT_SIZES, FORMATS, VERSIONS, Header
 from .model import Scene
 from .mszip import compress
-from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, encode_document, is_utf8
+from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, encode_document, is_utf8, reads_as_name
 from .templates import (
     FLOAT_TYPES,
     INT_TYPES,
@@ -37,9 +37,10 @@ from .tree import DataObject, Document, Reference, Rows
 
 __all__ = ["FORMATS", "write_atomically", "write_bytes", "write_file", "write_tree", "write_tree_bytes"]
 
-# Names as the lexer reads them (bytes of other scripts included), not starting with a digit.
-_NAME_OK = re.compile(r"(?![0-9])" + NAME_BYTES.decode("latin-1") + r"\Z")
-_SINGLE_NAME_OK = re.compile(r"(?![0-9])" + SINGLE_BYTE_NAME_BYTES.decode("latin-1") + r"\Z")
+# Names as the lexer reads them (bytes of other scripts included); one that starts with a
+# digit must not read as a number (strings.reads_as_name).
+_NAME_OK = re.compile(NAME_BYTES.decode("latin-1") + r"\Z")
+_SINGLE_NAME_OK = re.compile(SINGLE_BYTE_NAME_BYTES.decode("latin-1") + r"\Z")
 _MAX_INDENT = 16
 # Below this many values, % formatting is fast enough and keeps fields unpadded.
 _VECTORIZE_FROM = 512
@@ -61,9 +62,8 @@ def _check_name(name: str, what: str) -> None:
     """A name (its bytes as Latin-1 text) must read back as one token whichever way a reader
     splits names: bytes no reader pairs, or Shift-JIS pairs in bytes that are not UTF-8 (so
     the reader pairs them: ``strings.shift_jis_pairs``). Names are always followed by a space."""
-    if _SINGLE_NAME_OK.match(name):
-        return
-    if _NAME_OK.match(name) and not is_utf8(name.encode("latin-1")):
+    raw = name.encode("latin-1")
+    if reads_as_name(raw) and (_SINGLE_NAME_OK.match(name) or (_NAME_OK.match(name) and not is_utf8(raw))):
         return
     raise XFileError(f"{what} name {name!r} is not a valid .x identifier")
 

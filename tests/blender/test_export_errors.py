@@ -106,21 +106,24 @@ def test_invalid_names_are_made_valid_and_reimport(addon, clean_scene, xdir):
     a.data.materials.append(principled("Mat.Red"))
     path = xdir / "names.x"
     result = export(addon, path)
+    dot = "has '.', which D3DX (Wine's d3dxof) reads in no text name"
+    space = "has a space, which ends a name in .x text"
+    # '-' and a leading digit are read by every reader: 'mesh-1' and '2nd...' stay.
     assert sorted(result.renamed) == sorted([
-        ("object", "Würfel.001", "Würfel_001", "is not a valid .x identifier"),
-        ("object", "2nd box", "_2nd_box", "is not a valid .x identifier"),
-        ("mesh", "mesh-1", "mesh_1", "is not a valid .x identifier"),
-        ("mesh", "2nd box", "_2nd_box", "is not a valid .x identifier"),
-        ("material", "Mat.Red", "Mat_Red", "is not a valid .x identifier"),
+        ("object", "Würfel.001", "Würfel_001", dot),
+        ("object", "2nd box", "2nd_box", space),
+        ("mesh", "2nd box", "2nd_box", space),
+        ("material", "Mat.Red", "Mat_Red", dot),
     ])
-    # One warning sums them up.
+    # One warning sums them up, with the reason of its example.
     (line,) = result.warnings
-    kind, name, out, _ = result.renamed[0]
-    assert line == (f"5 names changed to valid, unique .x identifiers (2 objects, 2 meshes, 1 material), "
-                    f"e.g. {kind} '{name}' written as '{out}'")
+    kind, name, out, why = result.renamed[0]
+    assert line == (f"4 names changed to valid, unique .x identifiers (2 objects, 1 material, 1 mesh), "
+                    f"e.g. {kind} '{name}' written as '{out}' (it {why})")
     bpy.ops.wm.read_homefile(use_empty=True)
     mod(addon, "importer").import_file(bpy.context, str(path))
-    assert bpy.data.objects["_2nd_box"].parent.name == "Würfel_001"
+    assert bpy.data.objects["2nd_box"].parent.name == "Würfel_001"
+    assert bpy.data.objects["Würfel_001"].data.name == "mesh-1"
     assert "Mat_Red" in bpy.data.materials
 
 

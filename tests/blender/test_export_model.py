@@ -212,16 +212,18 @@ def test_names_made_safe_once_with_one_warning(addon, clean_scene):
     model, b = build(addon)
     names = sorted(f.name for f, _ in model.all_frames())
     assert names == ["Crate_001", "Crate_001_1"]
-    assert model.frames[0].meshes[0].name == "_3d_mesh" or model.frames[1].meshes[0].name == "_3d_mesh"
+    assert model.frames[0].meshes[0].name == "3d_mesh" or model.frames[1].meshes[0].name == "3d_mesh"
     renamed = b.warn.renames
+    space = "has a space, which ends a name in .x text"
+    dot = "has '.', which D3DX (Wine's d3dxof) reads in no text name"
     # frames are made in name order: ' ' sorts before '.'
-    assert ("object", "Crate 001", "Crate_001", "is not a valid .x identifier") in renamed
-    assert ("object", "Crate.001", "Crate_001_1", "is not a valid .x identifier") in renamed
-    assert ("mesh", "3d mesh", "_3d_mesh", "is not a valid .x identifier") in renamed
-    assert ("mesh", "Crate 001", "Crate_001", "is not a valid .x identifier") in renamed
+    assert ("object", "Crate 001", "Crate_001", space) in renamed
+    assert ("object", "Crate.001", "Crate_001_1", dot) in renamed
+    assert ("mesh", "3d mesh", "3d_mesh", space) in renamed
+    assert ("mesh", "Crate 001", "Crate_001", space) in renamed
     assert len(renamed) == 4
     assert list(b.warn) == ["4 names changed to valid, unique .x identifiers (2 objects, 2 meshes), "
-                            "e.g. object 'Crate 001' written as 'Crate_001'"]
+                            f"e.g. object 'Crate 001' written as 'Crate_001' (it {space})"]
 
 
 def test_scene_is_left_unchanged(addon, clean_scene):

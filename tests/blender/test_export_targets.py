@@ -82,3 +82,43 @@ def test_x_convert_target_sets_the_options(addon, sample_x, xdir, capsys):
 def test_each_target_sets_what_its_reader_needs(addon, key, want):
     options = mod(addon, "exporter.targets").options_for(key)
     assert {name: getattr(options, name) for name in want} == want
+
+
+def names_scene() -> None:
+    """Names 3ds Max, Blender and Mixamo write: '-', a leading digit, '.', ':' and a space."""
+    from test_export_common import cube_object, principled
+
+    box = cube_object("Box.001", data_name="2nd-mesh")
+    box.data.materials.append(principled("_02_-_Default"))
+    arm = cube_object("mixamorig:Arm L", size=0.5)
+    arm.parent = box
+
+
+DOT = "has '.', which D3DX (Wine's d3dxof) reads in no text name"
+COLON = "has ':', which D3DX, Panda3D and io_scene_x's own reader read in no name"
+
+
+@pytest.mark.parametrize(("key", "fmt", "frames", "renamed"), [
+    # Wine's d3dxof reads A-Z a-z 0-9 _ - in a text name: '.' is changed for the d3dxof targets.
+    ("D3DX", "txt", ["Box_001", "mixamorig_Arm_L"], [("object", "Box.001", "Box_001", DOT)]),
+    ("GAMEGURU", "txt", ["Box_001", "mixamorig_Arm_L"], [("object", "Box.001", "Box_001", DOT)]),
+    ("MMD", "txt", ["Box_001", "mixamorig_Arm_L"], [("object", "Box.001", "Box_001", DOT)]),
+    # Irrlicht and Assimp read '.' (and more, which our own reader does not: ':', ' ').
+    ("IRRLICHT", "txt", ["Box.001", "mixamorig_Arm_L"], []),
+    ("ASSIMP", "txt", ["Box.001", "mixamorig_Arm_L"], []),
+    # In binary every reader reads any byte; names stay what a text file holds too.
+    ("D3DX", "bin", ["Box.001", "mixamorig_Arm_L"], []),
+])
+def test_names_keep_what_the_targets_readers_read(addon, clean_scene, xdir, key, fmt, frames, renamed):
+    names_scene()
+    path = xdir / f"names_{key}_{fmt}.x"
+    options = mod(addon, "exporter.targets").options_for(key, format=fmt)
+    result = mod(addon, "exporter").export_file(bpy.context, str(path), options)
+    model = xfile_core.read_file(path)
+    assert sorted(f.name for f, _ in model.all_frames()) == frames
+    (mesh,) = [m for m in model.all_meshes() if m.material_list and
+               m.material_list.materials[0].name == "_02_-_Default"]
+    assert mesh.name == "2nd-mesh"  # '-' and a leading digit: every reader reads them
+    space = ("object", "mixamorig:Arm L", "mixamorig_Arm_L", COLON)
+    assert sorted(result.renamed) == sorted([*renamed, space, ("mesh", *space[1:])])
+    assert result.warnings[0].endswith(f"(it {result.renamed[0][3]})")

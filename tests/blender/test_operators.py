@@ -88,9 +88,17 @@ def test_five_renamed_cubes_are_one_warning(addon, export_file, clean_scene, xdi
     reports = [line for line in (out.out + out.err).splitlines() if "identifier" in line]
     # Five objects and the meshes Cube.001..Cube.004 (Blender named them): one line for all nine.
     assert reports == ["Warning: 9 names changed to valid, unique .x identifiers (5 objects, 4 meshes), "
-                       "e.g. object 'Cube.000' written as 'Cube_000'"]
+                       "e.g. object 'Cube.000' written as 'Cube_000' (it has '.', which D3DX "
+                       "(Wine's d3dxof) reads in no text name)"]
     frames = sorted(f.name for f, _ in addon.xfile_core.read_file(str(path)).all_frames())
     assert frames == [f"Cube_{i:03d}" for i in range(5)]
+    # Irrlicht and Assimp read '.' in a name: for them Blender's names stay as they are.
+    path = xdir / "cubes_irr.x"
+    assert bpy.ops.export_scene.directx_x(filepath=str(path), target="IRRLICHT") == {'FINISHED'}
+    out = capfd.readouterr()
+    assert not [line for line in (out.out + out.err).splitlines() if "identifier" in line]
+    frames = sorted(f.name for f, _ in addon.xfile_core.read_file(str(path)).all_frames())
+    assert frames == [f"Cube.{i:03d}" for i in range(5)]
 
 
 TEMPLATE_ONLY = b"\ntemplate Extra {\n <11111111-2222-3333-4444-555555555555>\n DWORD n;\n}\n"

@@ -23,7 +23,7 @@ from xfile_core import (
     write_bytes,
     write_tree_bytes,
 )
-from xfile_core.strings import XString, decode_bytes, decodings, detect, raw_bytes
+from xfile_core.strings import XString, decode_bytes, decodings, detect, raw_bytes, reads_as_name
 
 HEADER = b"xof 0303txt 0032\n"
 # 'ボ' and 'ソ' end in the bytes '{' (0x7B) and '\' (0x5C) in Shift-JIS.
@@ -204,3 +204,24 @@ def test_any_name_written_reads_back_and_references_resolve(name, encoding):
     back = read_bytes(write_bytes(scene, "txt", 32, encoding))
     assert back.frames[0].name == name
     assert back.animation_sets[0].animations[0].target == name
+
+
+@pytest.mark.parametrize("name", ["02_-_Default", "3dsBox", "1E5a", "0x1F", "1-2a", "Box.001", "mesh-1",
+                                  "3号機"])
+@pytest.mark.parametrize("fmt", ["txt", "bin"])
+def test_names_other_readers_accept_are_written_and_read_back(name, fmt):
+    scene = Scene(frames=[Frame(name=name)])
+    scene.animation_sets.append(AnimationSet(name=name, animations=[Animation(target=name, keys=[
+        AnimationKey(2, np.array([0, 10]), np.zeros((2, 3)))])]))
+    back = read_bytes(write_bytes(scene, fmt, 32, "utf-8"))
+    assert back.frames[0].name == name
+    assert (back.animation_sets[0].name, back.animation_sets[0].animations[0].target) == (name, name)
+
+
+@pytest.mark.parametrize("name", ["12", "1e5", "1.5", "1-2", "-Ab", ".Ab", "A+b"])
+def test_writer_refuses_a_name_our_reader_reads_otherwise(name):
+    # Numbers ('1e5' is a float to us, '1-2' a bad number), and what our lexer does not start
+    # a name with: written, these would not read back as the name.
+    assert reads_as_name(name.encode()) is (name[0] in "-.A")
+    with pytest.raises(XFileError, match=r"is not a valid \.x identifier"):
+        write_bytes(Scene(frames=[Frame(name=name)]), "txt", 32, "utf-8")
