@@ -3,8 +3,9 @@
 
 ``x_data`` texts become the data objects of their Frame, Mesh, Material or the file's top
 level again, with the templates they declare; the scene's ``x_templates`` keeps the
-file's declarations in their order. ``x_raw_name`` gives an unchanged name its bytes back,
-and ``x_patch`` turns an unedited tessellated patch back into its PatchMesh.
+file's declarations in their order, its ``x_materials`` the top-level materials no mesh
+used. ``x_raw_name`` gives an unchanged name its bytes back, and ``x_patch`` turns an
+unedited tessellated patch back into its PatchMesh.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from ..importer.custom_data import (  # the custom properties the importer write
     DATA,
     ENCODING,
     LEADING,
+    MATERIALS,
     PATCH,
     PATCH_CHECK,
     RAW_NAME,
@@ -44,6 +46,16 @@ def export_encoding(context, requested: str) -> str:
         return strings.normalize(kept) if isinstance(kept, str) and kept else "utf-8"
     except XFileError:
         return "utf-8"
+
+
+def unused_materials(context) -> list[bpy.types.Material]:
+    """The imported files' top-level materials that no mesh used (``x_materials`` on the scene)."""
+    scene = getattr(context, "scene", None)
+    kept = scene.get(MATERIALS) if scene is not None else None
+    try:
+        return [m for m in kept or () if isinstance(m, bpy.types.Material)]
+    except TypeError:  # a user put something else there
+        return []
 
 
 def file_name(id_block, name: str) -> str:

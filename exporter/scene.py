@@ -37,7 +37,7 @@ from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
 from . import armature
 from . import mesh as mesh_mod
-from .custom_data import CustomData, export_encoding
+from .custom_data import CustomData, export_encoding, unused_materials
 from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
 from .materials import MaterialTable
 from .names import NameTable, full_name, name_rule
@@ -189,6 +189,11 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     finally:
         build.realizer.clear()
     build.flush_notes()
+    if build.options.export_materials:
+        # The file's top-level materials no mesh used are written at the top level again.
+        for mat in unused_materials(build.context):
+            if mat.as_pointer() not in build.materials.materials:
+                scene.materials.append(build.materials.get(mat))
     if build.options.export_animation:
         from . import animation
 

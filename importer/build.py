@@ -50,6 +50,7 @@ class ImportBuild:
     mesh_data: dict[int, bpy.types.Mesh] = field(default_factory=dict)  # id(model mesh) -> datablock
     materials: dict[int, bpy.types.Material] = field(default_factory=dict)  # id(model material) -> mat
     zero_alpha_materials: list[str] = field(default_factory=list)  # names, for one warning
+    unused_materials: list[bpy.types.Material] = field(default_factory=list)  # top-level, in no list
     warnings: list[str] = field(default_factory=list)
     infos: list[str] = field(default_factory=list)  # what the import chose, for INFO reports
     created: list[bpy.types.ID] = field(default_factory=list)

@@ -7,7 +7,8 @@
   ``.x`` file with the declarations of the templates they use. It sits on the frame's object
   (or its bone, for frames that became bones), the mesh, the material, and the scene for
   top-level objects. The exporter writes those objects back at the same place.
-- ``x_templates`` on the scene: the file's own template declarations, in file order.
+- ``x_templates`` on the scene: the file's own template declarations, in file order;
+  ``x_materials`` the top-level Materials no mesh uses (the materials themselves, in file order).
 - ``x_raw_name``: the bytes (hex) of a name that was not ASCII, so an unchanged name is
   written back exactly; ``x_encoding`` on the scene: how the file's text was decoded.
 - ``x_patch`` on a mesh tessellated from a PatchMesh: the patch itself, and ``x_patch_check``
@@ -39,6 +40,7 @@ LEADING = "x_data_leading"  # on the scene: how many of its x_data objects come 
 PATCH = "x_patch"
 PATCH_CHECK = "x_patch_check"
 ANIMATION_DATA = "x_animation_data"  # on an action: {target frame: its Animation's custom objects}
+MATERIALS = "x_materials"  # on the scene: the file's top-level materials that no mesh uses
 
 _STANDARD = frozenset(n.lower() for n in standard_registry().names())
 
@@ -203,6 +205,9 @@ def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[T
         _keep(build, bscene, TEMPLATES, [], decls, "the file's templates", declare_all=True)
     if scene.encoding and not bscene.get(ENCODING):
         bscene[ENCODING] = scene.encoding  # the first file's: new names are written in it
+    if build.unused_materials:
+        earlier = [m for m in (bscene.get(MATERIALS) or []) if isinstance(m, bpy.types.Material)]
+        bscene[MATERIALS] = earlier + [m for m in build.unused_materials if m not in earlier]
 
 
 def _clash(earlier: list[Template], templates: list[Template]) -> str:

@@ -27,7 +27,9 @@ A name longer than Blender holds (names.MAX_NAME_BYTES) is cut, the full one kep
 ``x_name`` for the exporter.
 
 One model Material (a top-level Material referenced by ``{Name}`` from several lists, or
-the same list instanced) gives one Blender material, shared by every mesh slot using it.
+the same list instanced) gives one Blender material, shared by every mesh slot using it. A
+top-level Material no list uses is kept too, with a fake user, and listed on the scene
+(``x_materials``) for the exporter.
 """
 
 from __future__ import annotations
@@ -59,12 +61,30 @@ def build_materials(build: ImportBuild) -> None:
         done.add(id(me))
         for mat in ml.materials:
             me.materials.append(material_for(build, mat, finder, cache))
+    _keep_unused(build, finder, cache)
     textures.report_outside(build, finder, cache)
     if build.zero_alpha_materials:
         listed = ", ".join(build.zero_alpha_materials[:5])
         more = len(build.zero_alpha_materials) - 5
         build.warn(f"{len(build.zero_alpha_materials)} materials have faceColor alpha 0, which Direct3D "
                    f"draws opaque unless alpha blending is on; imported as opaque: {listed}"
+                   + (f" and {more} more" if more > 0 else ""))
+
+
+def _keep_unused(build: ImportBuild, finder: textures.TextureFinder, cache: textures.TextureCache) -> None:
+    """Top-level Materials no mesh uses (3ds Max lists every material at the top of the file)
+    become materials with a fake user; the custom-data pass lists them on the scene
+    (``x_materials``) so that the export writes them back."""
+    unused = [m for m in build.scene.materials if id(m) not in build.materials]
+    for mat in unused:
+        bmat = material_for(build, mat, finder, cache)
+        bmat.use_fake_user = True
+        build.unused_materials.append(bmat)
+    if unused:
+        names = ", ".join(m.name for m in build.unused_materials[:5])
+        more = len(unused) - 5
+        build.info(f"{len(unused)} top-level material{'s' if len(unused) != 1 else ''} that no mesh uses "
+                   f"kept with a fake user (written back on export): {names}"
                    + (f" and {more} more" if more > 0 else ""))
 
 

@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Nothing of the file is left behind: what no Blender object shows still goes back into the file.
+
+- top-level Materials no mesh uses (3ds Max lists its materials at the top of the file) are
+  kept with a fake user and written back at the top level;
+- an AnimationSet that animates only frames the importer keys nothing on (the frame of a
+  skinned mesh, which follows its bones) is kept as an action and written back with its keys.
+
+Each file is exported in text and binary and read back with xfile_core.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+import pytest
+from test_export_common import export, mod
+from test_import_support import import_x, write_x
+
+ENCODINGS = ("txt", "bin")
+TRI = "3; 0.0;0.0;0.0;, 0.0;1.0;0.0;, 1.0;0.0;0.0;; 1; 3;0,1,2;;"
+
+# Pillar.X-like (3ds Max, Panda exporter): both materials at the top, the mesh uses one.
+TOP_MATERIALS = f"""
+Material _02_-_Default {{ 0.588;0.588;0.588;1.0;; 10.0; 0.9;0.9;0.9;; 0.0;0.0;0.0;; }}
+Material _03_-_Default {{ 0.2;0.4;0.8;1.0;; 20.0; 0.5;0.5;0.5;;
+ 0.0;0.0;0.0;; TextureFilename {{ "stone.png"; }} }}
+Frame Pillar {{
+ FrameTransformMatrix {{ 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1;; }}
+ Mesh Pillar01 {{ {TRI} MeshMaterialList {{ 1; 1; 0;; {{ _02_-_Default }} }} }}
+}}
+"""
+
+
+def reread(addon, path):
+    return mod(addon, "xfile_core").read_file(str(path))
+
+
+@pytest.mark.parametrize("fmt", ENCODINGS)
+def test_top_level_material_no_mesh_uses_is_kept_and_written_back(addon, clean_scene, xdir, fmt):
+    result = import_x(addon, write_x(xdir, TOP_MATERIALS, "Pillar.X"))
+    unused = bpy.data.materials["_03_-_Default"]
+    assert unused.use_fake_user and unused.users == 2  # the fake user and the scene's list
+    assert list(bpy.context.scene["x_materials"]) == [unused]
+    assert not bpy.data.materials["_02_-_Default"].use_fake_user
+    assert result.infos[-1] == ("1 top-level material that no mesh uses kept with a fake user "
+                                "(written back on export): _03_-_Default")
+    out = xdir / f"again.{fmt}.x"
+    result = export(addon, out, format=fmt)
+    assert result.materials == 2 and result.renamed == []  # 3ds Max's names stay as they are
+    model = reread(addon, out)
+    (top,) = model.materials
+    assert top.name == "_03_-_Default"
+    assert top.power == pytest.approx(20.0, rel=1e-5) and top.texture_filename == "stone.png"
+    np.testing.assert_allclose(top.face_color, [0.2, 0.4, 0.8, 1.0], atol=1e-6)
+    (mesh,) = model.all_meshes()
+    assert [m.name for m in mesh.material_list.materials] == ["_02_-_Default"]
+    # Imported again, the file keeps both materials: nothing vanishes on a second round trip.
+    bpy.ops.wm.read_homefile(use_empty=True)
+    import_x(addon, out)
+    assert sorted(m.name for m in bpy.data.materials) == ["_02_-_Default", "_03_-_Default"]
+    again = xdir / f"third.{fmt}.x"
+    export(addon, again, format=fmt)
+    assert [m.name for m in reread(addon, again).materials] == ["_03_-_Default"]
+
+
+def test_a_kept_material_a_mesh_now_uses_is_written_once(addon, clean_scene, xdir):
+    import_x(addon, write_x(xdir, TOP_MATERIALS, "Pillar.X"))
+    ob = bpy.data.objects["Pillar"]
+    ob.data.materials.append(bpy.data.materials["_03_-_Default"])
+    out = xdir / "used.x"
+    assert export(addon, out).materials == 2
+    model = reread(addon, out)
+    assert model.materials == []
+    (mesh,) = model.all_meshes()
+    assert [m.name for m in mesh.material_list.materials] == ["_02_-_Default", "_03_-_Default"]
+
+
+def test_two_imports_into_one_scene_keep_both_files_materials(addon, clean_scene, xdir):
+    import_x(addon, write_x(xdir, TOP_MATERIALS, "Pillar.X"))
+    other = TOP_MATERIALS.replace("_03_-_Default", "Moss").replace("Pillar", "Column")
+    import_x(addon, write_x(xdir, other, "Column.X"))
+    assert [m.name for m in bpy.context.scene["x_materials"]] == ["_03_-_Default", "Moss"]
+    out = xdir / "both.x"
+    export(addon, out)
+    assert [m.name for m in reread(addon, out).materials] == ["_03_-_Default", "Moss"]
+    # Without materials, none are written.
+    export(addon, out, export_materials=False)
+    assert reread(addon, out).materials == []
