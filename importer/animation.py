@@ -17,7 +17,9 @@
   stray from the engines' motion by more than MOTION_TOLERANCE of the model's size, keys
   are added (Keyframe type GENERATED; the exporter leaves them out). For rigid bones the
   rotation arc alone decides; others are probed between keys.
-- A skinned mesh's own frame is not animated: its skin follows the bones only (D3DX).
+- A skinned mesh's own frame is not animated: its skin follows the bones only (D3DX). A set
+  that animates nothing else keeps those keys in an action on the mesh object, stashed in a
+  muted NLA track, so that it is written back (Luanti's mobs_zombie.x: ``Default_Action``).
 - One Action per AnimationSet, named after it, its frame range the set's; the first is
   assigned, the others stashed in muted NLA tracks; all get a fake user. With slotted
   actions (4.4+) one Action holds a slot per animated ID; in 4.2 each further ID gets its
@@ -470,7 +472,7 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             build.warn(f"AnimationSet '{set_name}': keys only {gaps.min():.3g} frames apart at "
                        f"{base.describe()}; if its key times are frame numbers, import with "
                        "Time Base 'Frame Numbers'")
-        targets = []
+        targets, held = [], []
         for anim in aset.animations:
             frame = frames_by_name.get(anim.target) if anim.target is not None else None
             if frame is None:
@@ -484,17 +486,12 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 idb, prefix, group = res.object, f'pose.bones["{bpy.utils.escape_identifier(name)}"].', name
             elif id(frame) in build.frame_objects:
                 idb = build.frame_objects[id(frame)]
-                if id(idb) in skinned_obs:
-                    build.warn(f"{label}: the frame holds a skinned mesh, which follows its bones only; "
-                               "the frame's own keys are not imported")
-                    continue
                 left = object_factor.get(id(idb))
                 if left is None:
                     rest = cv(_rest(frame.matrix))
                     left = np.array(idb.matrix_basis) @ affine_inverse(rest)
                     object_factor[id(idb)] = left
                 right = np.eye(4)
-                idb.rotation_mode = "QUATERNION"
                 prefix, group = "", "Object Transforms"
             else:
                 build.warn(f"{label}: the frame has no object (frames without meshes are not kept); skipped")
@@ -502,7 +499,23 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             # Kept entries (key types, options, custom data) go by the name the exporter finds
             # again: a bone's Blender name (cut at 63 bytes), else the frame's name.
             key = group if prefix else str(anim.target)
-            targets.append((anim, frame, idb, prefix, group, left, right, key, label))
+            # A skinned mesh follows its bones only (D3DX): its frame's own keys do not play.
+            skinned = not prefix and id(idb) in skinned_obs
+            (held if skinned else targets).append((anim, frame, idb, prefix, group, left, right, key, label))
+        kept_only = not targets and bool(held)
+        if kept_only:
+            # Nothing else moves in this set: its keys are kept where they cannot play, in a
+            # muted NLA track of the mesh object, so that the set is written back.
+            targets = held
+            names = ", ".join(dict.fromkeys(f"'{t[2].name}'" for t in held))
+            build.warn(f"AnimationSet '{set_name}' animates only the frame of skinned mesh {names}, which "
+                       "follows its bones: its keys are kept in a muted NLA track (not played) and exported")
+        for t in [] if kept_only else held:
+            build.warn(f"{t[-1]}: the frame holds a skinned mesh, which follows its bones only; "
+                       "the frame's own keys are not imported")
+        for t in targets:
+            if not t[3]:
+                t[2].rotation_mode = "QUATERNION"  # objects are keyed as quaternions
         groups, key_tracks = group_animations([(t[0], t[1].matrix) for t in targets])
         for target, (by_type, notes) in zip(targets, key_tracks, strict=True):
             for note in notes:
@@ -553,7 +566,7 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             build.warn(f"AnimationSet '{set_name}' animates nothing; no action made{lost}")
             continue
         shared = None
-        playing = not first  # the first set that animates anything is the one that plays
+        playing = not first and not kept_only  # the first set that plays anything is the one that plays
         for k, track in enumerate(tracks.values()):
             if compat.HAS_SLOTTED_ACTIONS and shared is not None:
                 act = shared

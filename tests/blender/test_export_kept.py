@@ -87,3 +87,77 @@ def test_two_imports_into_one_scene_keep_both_files_materials(addon, clean_scene
     # Without materials, none are written.
     export(addon, out, export_materials=False)
     assert reread(addon, out).materials == []
+
+
+# mobs_zombie.x-like (Luanti mobs, Blender's old exporter): the second set keys only the frame
+# of the skinned mesh, which follows its bones.
+IDENTITY = "1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1;;"
+MOB = f"""
+Frame Root {{
+ FrameTransformMatrix {{ 1,0,0,0, 0,0,1,0, 0,1,0,0, 0,0,0,1;; }}
+ Frame Armature {{
+  FrameTransformMatrix {{ {IDENTITY} }}
+  Frame Armature_Body {{
+   FrameTransformMatrix {{ {IDENTITY} }}
+   Frame Armature_Head {{ FrameTransformMatrix {{ 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,1,0,1;; }} }}
+  }}
+ }}
+ Frame Zombie {{
+  FrameTransformMatrix {{ {IDENTITY} }}
+  Mesh {{
+   4; -0.5;0;0;, 0.5;0;0;, 0.5;2;0;, -0.5;2;0;;
+   2; 3;0,1,2;, 3;0,2,3;;
+   XSkinMeshHeader {{ 1; 3; 2; }}
+   SkinWeights {{ "Armature_Body"; 2; 0,1; 1.0,1.0; {IDENTITY} }}
+   SkinWeights {{ "Armature_Head"; 2; 2,3; 1.0,1.0; 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,-1,0,1;; }}
+  }}
+ }}
+}}
+AnimationSet ArmatureAction {{
+ Animation {{ {{Armature_Head}}
+  AnimationKey {{ 0; 3; 0;4;1,0,0,0;;, 1;4;0.9238795,0,0,0.3826834;;, 2;4;1,0,0,0;;; }}
+ }}
+}}
+AnimationSet Default_Action {{
+ Animation {{ {{Zombie}}
+  AnimationKey {{ 0; 2; 0;4;1,0,0,0;;, 40;4;1,0,0,0;;; }}
+  AnimationKey {{ 1; 2; 0;3;1,1,1;;, 40;3;1,1,1;;; }}
+  AnimationKey {{ 2; 3; 0;3;0,0,0;;, 20;3;0,0.5,0;;, 40;3;0,0,0;;; }}
+ }}
+}}
+"""
+
+
+def sets(model) -> dict[str, tuple]:
+    """Set name -> (animated frames, first and last key time)."""
+    out = {}
+    for s in model.animation_sets:
+        times = np.concatenate([k.times for a in s.animations for k in a.keys])
+        out[s.name] = (sorted(a.target for a in s.animations), int(times.min()), int(times.max()))
+    return out
+
+
+@pytest.mark.parametrize("fmt", ENCODINGS)
+def test_a_set_that_keys_only_a_skinned_meshs_frame_comes_back(addon, clean_scene, xdir, fmt):
+    result = import_x(addon, write_x(xdir, MOB, "mobs_zombie.x"))
+    assert ("AnimationSet 'Default_Action' animates only the frame of skinned mesh 'Zombie', which "
+            "follows its bones: its keys are kept in a muted NLA track (not played) and exported"
+            ) in result.warnings
+    zombie = bpy.data.objects["Zombie"]
+    (track,) = zombie.animation_data.nla_tracks
+    assert track.mute and zombie.animation_data.action is None
+    assert track.strips[0].action.name == "Default_Action"
+    (rig,) = [ob for ob in bpy.data.objects if ob.type == "ARMATURE"]
+    assert rig.animation_data.action.name == "ArmatureAction"
+    before = np.array(zombie.matrix_world)
+    bpy.context.scene.frame_set(20)
+    np.testing.assert_allclose(np.array(zombie.matrix_world), before, atol=1e-6)  # the set does not play
+    out = xdir / f"again.{fmt}.x"
+    export(addon, out, format=fmt)
+    model = reread(addon, out)
+    assert sets(model) == {"ArmatureAction": (["Armature_Head"], 0, 2), "Default_Action": (["Zombie"], 0, 40)}
+    (anim,) = model.animation_sets[1].animations
+    position = next(k for k in anim.keys if k.key_type == 2)
+    assert position.times.tolist() == [0, 20, 40]
+    np.testing.assert_allclose(position.values, [[0, 0, 0], [0, 0.5, 0], [0, 0, 0]], atol=1e-5)
+    assert [m.name for m in model.all_meshes() if m.skin_weights] == [anim.target]  # the mesh's frame
