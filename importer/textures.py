@@ -14,7 +14,9 @@ case-insensitively, because `.x` assets come from Windows. First hit wins:
    (``C:\\Users\\me\\game\\data\\TEXTURE\\x.jpg`` finds ``data/TEXTURE/x.jpg`` above the model).
 
 A bare file name (or the last tail) is looked for in the ``textures`` folders inside and
-beside the model's folder right after the model's folder itself.
+beside the model's folder right after the model's folder itself, then (after the user's search
+folders) as Luanti finds it: in the media folders of every mod of the Luanti tree a model in
+``.../mods/NAME/...`` belongs to (``luanti_media``), the nearest first.
 
 When none of that exists, the same steps run again accepting the same name with another
 image extension (``x.tga`` finds ``x.dds``, as FPS Creator loads whichever exists), with one
@@ -43,7 +45,7 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from .. import image_files
+from .. import image_files, luanti_media
 from .build import ImportBuild
 
 SPHERE_EXTENSIONS = (".sph", ".spa")
@@ -163,6 +165,8 @@ class TextureFinder:
             folder = os.path.dirname(folder)
             above.append(folder)
         self.above: tuple[str, ...] = tuple(above)
+        self.luanti_root = luanti_media.tree_root(self.x_dir)
+        self._luanti: luanti_media.MediaIndex | None = None
 
     def _listing(self, folder: str) -> dict[str, str]:
         found = self._listings.get(folder)
@@ -213,6 +217,34 @@ class TextureFinder:
         hit = self._child(path, parts[-1])
         return hit if hit is not None and os.path.isfile(hit) else None
 
+    def luanti(self) -> luanti_media.MediaIndex | None:
+        """The media of the Luanti tree the model is in (walked on first use), or None."""
+        if self.luanti_root is None:
+            return None
+        if self._luanti is None:
+            self._luanti = luanti_media.media_index(self.luanti_root, _key, image_files.has_image_extension)
+        return self._luanti
+
+    def _in_luanti(self, name: str, substitute: bool) -> str | None:
+        """A bare name in the Luanti tree's media (the same stem with another image extension
+        when ``substitute``), the file nearest the model first."""
+        index = self.luanti()
+        if index is None:
+            return None
+        keys = [_key(name)] if not substitute else \
+            [_key(os.path.splitext(name)[0]) + ext for ext in image_files.ALTERNATE_EXTENSIONS]
+        for k in keys:
+            hit = index.find(k, self.x_dir)
+            if hit is not None and os.path.isfile(hit):
+                return hit
+        return None
+
+    def _look(self, base: str | None, parts: list[str], substitute: bool) -> str | None:
+        """``parts`` below ``base``; ``base`` None stands for the Luanti tree (bare names only)."""
+        if base is None:
+            return self._in_luanti(parts[-1], substitute) if len(parts) == 1 else None
+        return self._resolve(base, parts, substitute)
+
     def textures_folders(self) -> list[str]:
         """The ``textures`` folders (any case) inside and beside the model's folder that exist."""
         out = []
@@ -232,19 +264,20 @@ class TextureFinder:
             hit = self._resolve(os.sep, parts, substitute) if raw.startswith("/") else None
             if hit:
                 return hit
-        # A bare file name is looked for near the model first (its textures folders), a path
-        # below the user's folders before the folders above the model.
+        # A bare file name is looked for near the model first (its textures folders), then
+        # where Luanti finds it (None: the tree's media); a path below the user's folders
+        # before the folders above the model.
         bases = (self.x_dir, *self.extra_folders, *self.above)
-        near = (self.x_dir, *self.textures_folders(), *self.extra_folders, *self.above)
+        near = (self.x_dir, *self.textures_folders(), *self.extra_folders, None, *self.above)
         if not absolute:
             for base in near if len(parts) == 1 else bases:
-                hit = self._resolve(base, parts, substitute)
+                hit = self._look(base, parts, substitute)
                 if hit:
                     return hit
         tail = _tail_parts(name)
         for start in range(0 if absolute or tail != parts else 1, len(tail)):
             for base in near if start == len(tail) - 1 else bases:
-                hit = self._resolve(base, tail[start:], substitute)
+                hit = self._look(base, tail[start:], substitute)
                 if hit:
                     return hit
         return None
@@ -273,6 +306,11 @@ class TextureFinder:
         more = self.textures_folders() + list(self.extra_folders)
         if more:
             text += ", in " + ", ".join(more)
+        index = self.luanti()
+        if index is not None:
+            text += f", in the {index.media_folders} media folders of the Luanti tree {index.root}"
+            if index.truncated:
+                text += f" (the walk stopped at {luanti_media.MAX_FOLDERS} folders)"
         if not substitute:
             return text
         exts = "/".join(image_files.ALTERNATE_EXTENSIONS)

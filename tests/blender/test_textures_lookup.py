@@ -207,3 +207,88 @@ def test_accents_match_composed_or_decomposed_and_in_any_case(addon, clean_scene
     result = import_x(addon, model)
     assert image_path(base_image("Skin")) == tex
     assert not_found(result) == []
+
+
+@pytest.fixture
+def luanti(addon):
+    """The add-on's luanti_media with an empty tree cache, before and after the test."""
+    import importlib
+
+    lm = importlib.import_module(addon.__name__ + ".luanti_media")
+    lm.forget()
+    yield lm
+    lm.forget()
+
+
+def test_luanti_model_finds_a_texture_of_another_mod_of_its_tree(addon, clean_scene, xdir, luanti):
+    tex = save_image(xdir / "game" / "mods" / "b" / "textures" / "t.png", "PNG")
+    model = write_x(xdir / "mods" / "a" / "models", textured_mesh("t.png"), "m.x")
+    result = import_x(addon, model)
+    img = base_image("Skin")
+    assert image_path(img) == tex and tuple(img.size) == (2, 2)
+    assert not_found(result) == []
+
+
+def test_a_luanti_server_tree_with_mod_packs(addon, clean_scene, xdir, luanti):
+    """The server layout: the server's mods beside a game, its mods in mod packs, textures in
+    subfolders of textures/ (as Luanti sends them)."""
+    server = xdir / "server"
+    (server / "minetestforfun_game" / "game.conf").parent.mkdir(parents=True)
+    (server / "minetestforfun_game" / "game.conf").write_text("name = MinetestForFun\n")
+    (server / "minetestforfun_game" / "mods" / "blocks" / "modpack.txt").parent.mkdir(parents=True)
+    (server / "minetestforfun_game" / "mods" / "blocks" / "modpack.txt").write_text("")
+    wool = save_image(server / "minetestforfun_game" / "mods" / "blocks" / "wool" / "textures" / "colours"
+                      / "wool_white.png", "PNG")
+    save_image(server / "minetestforfun_game" / "mods" / "blocks" / "wool" / "textures" / "_old"
+               / "wool_black.png", "PNG")  # '_' folders are not sent
+    ball = write_x(server / "mods" / "soccer" / "models",
+                   textured_mesh("wool_white.png") + textured_mesh("wool_black.png", "Black").replace(
+                       "Mesh M", "Mesh N"), "soccer_ball.x")
+    result = import_x(addon, ball)
+    assert image_path(base_image("Skin")) == wool
+    (missing,) = not_found(result)
+    assert missing.startswith("texture 'wool_black.png' not found")
+    assert f", in the 2 media folders of the Luanti tree {server}, also as" in missing
+    # From the game's side the server's mods are seen too: the tree is above the game.
+    tex = save_image(server / "mods" / "soccer" / "textures" / "soccer_ball.png", "PNG")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    import_x(addon, write_x(server / "minetestforfun_game" / "mods" / "balls" / "models",
+                            textured_mesh("soccer_ball.png"), "b.x"))
+    assert image_path(base_image("Skin")) == tex
+
+
+def test_the_models_own_mod_wins_and_only_images_come_in(addon, clean_scene, xdir, luanti):
+    mine = save_image(xdir / "mods" / "mobs" / "textures" / "zombie" / "skin.png", "PNG")
+    save_image(xdir / "mods" / "other" / "textures" / "skin.png", "PNG", (0.0, 0.0, 1.0, 1.0))
+    fake = xdir / "mods" / "other" / "textures" / "fake.png"
+    fake.write_text("not a picture")
+    body = textured_mesh("skin.png") + textured_mesh("fake.png", "Fake").replace("Mesh M", "Mesh N")
+    result = import_x(addon, write_x(xdir / "mods" / "mobs" / "models", body, "mobs_zombie.x"))
+    assert image_path(base_image("Skin")) == mine
+    assert base_image("Fake").source == "FILE" and tuple(base_image("Fake").size) == (0, 0)
+    assert any(f"names '{fake}', which Blender cannot read as an image" in w for w in result.warnings)
+
+
+def test_a_folder_of_luanti_models_walks_its_tree_once(addon, clean_scene, xdir, luanti):
+    save_image(xdir / "mods" / "shared" / "textures" / "t.png", "PNG")
+    models = [write_x(xdir / "mods" / f"m{i}" / "models", textured_mesh("t.png"), "m.x") for i in range(3)]
+    indexes = []
+    for path in models:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        assert not_found(import_x(addon, path)) == []
+        assert luanti.cached_roots() == [str(xdir)]  # the import walked the tree (the first time)
+        accept = image_files(addon).has_image_extension
+        indexes.append(luanti.media_index(str(xdir), textures_key(addon), accept))
+    assert indexes[0] is indexes[1] is indexes[2]
+
+
+def textures_key(addon):
+    import importlib
+
+    return importlib.import_module(addon.__name__ + ".importer.textures")._key
+
+
+def image_files(addon):
+    import importlib
+
+    return importlib.import_module(addon.__name__ + ".image_files")
