@@ -118,6 +118,27 @@ def assimp(path: Path) -> dict[str, str]:
     return info
 
 
+def assimp_names(path: Path) -> dict[str, list[str]]:
+    """The node, material and animation names ``assimp info`` lists for a file."""
+    proc = subprocess.run(["assimp", "info", str(path)], capture_output=True, timeout=TIMEOUT)
+    out: dict[str, list[str]] = {"nodes": [], "materials": [], "animations": []}
+    section = None
+    for line in proc.stdout.decode("utf-8", "replace").splitlines():
+        if line.startswith("Named Materials:"):
+            section = "materials"
+        elif line.startswith("Named Animations:"):
+            section = "animations"
+        elif line.startswith("Node hierarchy:"):
+            section = "nodes"
+        elif section == "nodes" and line.strip():
+            out["nodes"].append(re.sub(r" \(mesh [0-9, ]+\)$", "", line.lstrip("│├└╴ ")))
+        elif section in ("materials", "animations") and re.match(r"^ {4,5}'", line):
+            out[section].append(line.strip().split("'")[1])
+        elif line and not line.startswith(" "):
+            section = None
+    return out
+
+
 def wine_limits(path: Path) -> list[str]:
     """What in ``path`` Wine's d3dxof rejects where Microsoft's does not (the clients README)."""
     doc = xfile_core.read_tree(path)

@@ -6,6 +6,8 @@ maps, vertex colours, a hierarchy, n-gons, and the corpus's tiny.x imported) are
 the default options in txt, bin and bzip, then each reader loads the whole folder in one call
 and must find what our own reader finds in every file it reads (D3DX: all; Irrlicht: txt and
 bin; Panda3D: txt; Assimp: all). The clients come from ../shared/tools/clients/setup.sh.
+Imported files that keep an unused material and a set on a skinned mesh's frame come back
+with both for every reader; the names each target keeps are read by that target's readers.
 """
 
 from __future__ import annotations
@@ -368,6 +370,96 @@ def test_panda_loads_every_text_file_clean(exports):
 def test_assimp_reads_every_file(exports):
     clients.require_clients()
     assert assimp_problems(exports["files"]) == []
+
+
+@pytest.fixture(scope="module")
+def kept_exports(addon, tmp_path_factory):
+    """Files whose import keeps what no object shows (test_export_kept.py), exported again in
+    txt, bin and bzip: Pillar.X's unused top-level material, mobs_zombie.x's second set."""
+    from test_export_kept import MOB, TOP_MATERIALS
+    from test_import_support import import_x, write_x
+
+    folder = tmp_path_factory.mktemp("kept") / "files"
+    folder.mkdir()
+    files = []
+    for name, body in (("pillar", TOP_MATERIALS), ("mob", MOB)):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        import_x(addon, write_x(folder.parent, body, f"{name}.src"))
+        for fmt in ENCODINGS:
+            path = folder / f"{name}.{fmt}.x"
+            export(addon, path, format=fmt)
+            files.append((fmt, path))
+    return {"folder": folder, "files": files}
+
+
+def test_readers_see_every_material_and_set_that_was_kept(kept_exports):
+    clients.require_clients()
+    folder, files = kept_exports["folder"], kept_exports["files"]
+    irr, limited, _ = irrlicht_problems(folder, files)
+    assert limited == []
+    assert d3dx_problems(folder, files) + irr + panda_problems(folder, files) + assimp_problems(files) == []
+    d3dx, irrlicht, panda = clients.d3dx(folder), clients.irrlicht(folder), clients.panda(folder)
+    for fmt, path in files:
+        model = xfile_core.read_file(path)
+        lists = [mesh.material_list for mesh in model.all_meshes() if mesh.material_list]
+        materials = len({id(m) for ml in lists for m in ml.materials} | {id(m) for m in model.materials})
+        sets = [s.name for s in model.animation_sets]
+        assert (materials, sets) == ((2, []) if path.name.startswith("pillar") else
+                                     (0, ["ArmatureAction", "Default_Action"])), path.name
+        # D3DX reads every object; Assimp keeps the materials meshes use, and every set.
+        templates = d3dx[path.name]["dxfile"]["templates"]
+        assert (templates.get("Material", 0), templates.get("AnimationSet", 0)) == (materials, len(sets))
+        names = clients.assimp_names(path)
+        assert names["animations"] == sets
+        if path.name.startswith("pillar"):
+            assert names["materials"] == ["_02_-_Default"]  # 3ds Max's name, as the file had it
+        if fmt in READS["irr"] and sets:
+            # Irrlicht plays every set on one timeline: 40 frames come from Default_Action alone.
+            assert irrlicht[path.name]["frame_count"] == 40
+        if fmt in READS["panda"]:
+            assert len(panda[path.name]["anim_bundles"]) == len(sets)
+
+
+# Names the readers of each target read (exporter/names.py); Wine's d3dxof reads no '.' in text.
+D3DXOF = ("D3DX", "GAMEGURU", "XNA", "MMD")
+
+
+@pytest.fixture(scope="module")
+def names_exports(addon, tmp_path_factory):
+    """A scene with 3ds Max's, Blender's and Mixamo's names exported for every target (text),
+    and in binary for D3DX."""
+    from test_export_targets import names_scene
+
+    targets = mod(addon, "exporter.targets")
+    folder = tmp_path_factory.mktemp("names") / "files"
+    folder.mkdir()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    names_scene()
+    files = {}
+    for key, fmt in [(t.key, "txt") for t in targets.TARGETS] + [("D3DX", "bin")]:
+        path = folder / f"names.{key}.{fmt}.x"
+        mod(addon, "exporter").export_file(bpy.context, str(path), targets.options_for(key, format=fmt))
+        files[(key, fmt)] = path
+    return {"folder": folder, "files": files}
+
+
+def test_names_each_target_keeps_are_read_by_its_readers(names_exports):
+    clients.require_clients()
+    folder, by_target = names_exports["folder"], names_exports["files"]
+    d3dx, irrlicht, panda = clients.d3dx(folder), clients.irrlicht(folder), clients.panda(folder)
+    for (key, fmt), path in by_target.items():
+        frames = sorted(f.name for f, _ in xfile_core.read_file(path).all_frames())
+        assert ("Box.001" in frames) is (key not in D3DXOF or fmt == "bin"), path.name
+        assert sorted(clients.assimp_names(path)["nodes"]) == frames
+        assert sorted(irrlicht[path.name]["joint_names"]) == frames and irrlicht[path.name]["clean"]
+        if fmt == "txt":
+            assert panda[path.name]["clean"], path.name  # Panda3D reads '.' after the first character
+        rec = d3dx[path.name]
+        if "Box.001" in frames and fmt == "txt":
+            # Why the D3DX-family targets change '.': Wine's d3dxof rejects the file.
+            assert rec["dxfile"]["hr_name"] == "DXFILEERR_PARSEERROR", path.name
+        else:
+            assert rec["hier"]["ok"] and sorted(rec["hier"]["frame_names"]) == frames, path.name
 
 
 def test_every_target_is_loaded_by_every_reader_of_its_encoding(target_exports):
