@@ -175,11 +175,13 @@ def test_corpus_file_agrees_with_assimp(imported):
         assert split <= file_split == counts["meshes"]
     # Faces: n-gons stay n-gons on both sides; only our dropped degenerate faces differ.
     assert sum(len(me.polygons) for me in meshes) + dropped == counts["faces"]
-    # Materials: Assimp adds unused top-level materials, or one default when there are none.
+    # Materials: unused top-level ones count on both sides (ours keep a fake user); Assimp adds
+    # one default when there are none.
     used = {id(m) for mesh in scene.all_meshes() if mesh.material_list for m in mesh.material_list.materials}
     unused_top = sum(1 for m in scene.materials if id(m) not in used)
     n_mats = len(bpy.data.materials)
-    assert (n_mats + unused_top == counts["materials"]) or (n_mats == 0 and counts["materials"] == 1)
+    assert sum(m.use_fake_user for m in bpy.data.materials) == unused_top
+    assert n_mats == counts["materials"] or (n_mats == 0 and counts["materials"] == 1)
     # Objects: every named Assimp node is an object or a bone here ...
     ours = {ob.name for ob in result.objects} | {b.name for a in bpy.data.armatures for b in a.bones}
     named = {n["name"] for n in entry["results"]["raw"]["node_tree"]

@@ -406,7 +406,7 @@ def test_readers_see_every_material_and_set_that_was_kept(kept_exports):
         sets = [s.name for s in model.animation_sets]
         assert (materials, sets) == ((2, []) if path.name.startswith("pillar") else
                                      (0, ["ArmatureAction", "Default_Action"])), path.name
-        # D3DX reads every object; Assimp keeps the materials meshes use, and every set.
+        # D3DX reads every object; Assimp lists the material the mesh uses, and every set.
         templates = d3dx[path.name]["dxfile"]["templates"]
         assert (templates.get("Material", 0), templates.get("AnimationSet", 0)) == (materials, len(sets))
         names = clients.assimp_names(path)
