@@ -254,8 +254,8 @@ def _read_by(files, reader: str):
     return [(fmt, path) for fmt, path in files if fmt in READS[reader]]
 
 
-def d3dx_problems(folder: Path, files) -> list[str]:
-    results = clients.d3dx(folder)
+def d3dx_problems(folder: Path, files, results: dict | None = None) -> list[str]:
+    results = clients.d3dx(folder) if results is None else results
     problems = []
     for _fmt, path in _read_by(files, "d3dx"):
         want = clients.file_counts(path)
@@ -285,9 +285,10 @@ def d3dx_problems(folder: Path, files) -> list[str]:
     return problems
 
 
-def irrlicht_problems(folder: Path, files) -> tuple[list[str], list[str], list[str]]:
+def irrlicht_problems(folder: Path, files,
+                      results: dict | None = None) -> tuple[list[str], list[str], list[str]]:
     """(problems, files Irrlicht's binary DeclData bug hit, binary files with a DeclData)."""
-    results = clients.irrlicht(folder)
+    results = clients.irrlicht(folder) if results is None else results
     problems, limited, decl_bin = [], [], []
     for fmt, path in _read_by(files, "irr"):
         want = clients.file_counts(path)
@@ -308,8 +309,8 @@ def irrlicht_problems(folder: Path, files) -> tuple[list[str], list[str], list[s
     return problems, limited, decl_bin
 
 
-def panda_problems(folder: Path, files) -> list[str]:
-    results = clients.panda(folder)
+def panda_problems(folder: Path, files, results: dict | None = None) -> list[str]:
+    results = clients.panda(folder) if results is None else results
     problems = []
     for _fmt, path in _read_by(files, "panda"):
         want = clients.file_counts(path)
@@ -395,10 +396,11 @@ def kept_exports(addon, tmp_path_factory):
 def test_readers_see_every_material_and_set_that_was_kept(kept_exports):
     clients.require_clients()
     folder, files = kept_exports["folder"], kept_exports["files"]
-    irr, limited, _ = irrlicht_problems(folder, files)
-    assert limited == []
-    assert d3dx_problems(folder, files) + irr + panda_problems(folder, files) + assimp_problems(files) == []
     d3dx, irrlicht, panda = clients.d3dx(folder), clients.irrlicht(folder), clients.panda(folder)
+    irr, limited, _ = irrlicht_problems(folder, files, irrlicht)
+    assert limited == []
+    assert (d3dx_problems(folder, files, d3dx) + irr + panda_problems(folder, files, panda)
+            + assimp_problems(files)) == []
     for fmt, path in files:
         model = xfile_core.read_file(path)
         lists = [mesh.material_list for mesh in model.all_meshes() if mesh.material_list]
