@@ -159,7 +159,8 @@ class _Walk:
             if not level:
                 break
 
-    def mod(self, folder: str, entries: list[os.DirEntry]) -> None:
+    def mod(self, entries: list[os.DirEntry]) -> None:
+        """A mod's media folders, from the listing of the mod's folder."""
         for e in self.dirs(entries):
             if e.name.lower() in MEDIA_FOLDERS:
                 self.media(e.path)
@@ -172,17 +173,20 @@ class _Walk:
             if any(n in names for n in MODPACK_FILES) and depth < PACK_DEPTH:
                 self.mod_folder(e.path, depth + 1)
             else:
-                self.mod(e.path, entries)
+                self.mod(entries)
 
     def game_or_world(self, folder: str, depth: int = 0) -> None:
-        for e in self.dirs(self.entries(folder)):
+        """The mods of a game or a world (and of a world's own game); a game's own textures."""
+        entries = self.entries(folder)
+        is_game = any(e.name.lower() in ("game.conf", "mods") for e in entries)
+        for e in self.dirs(entries):
             name = e.name.lower()
             if name in MOD_FOLDERS:
                 self.mod_folder(e.path)
-            elif name == "textures":
-                self.media(e.path)  # the game's own textures
+            elif name == "textures" and is_game:
+                self.media(e.path)
             elif name == "game" and depth == 0:
-                self.game_or_world(e.path, 1)  # a world's own game
+                self.game_or_world(e.path, 1)
 
     def run(self) -> MediaIndex:
         for e in self.dirs(self.entries(self.index.root)):

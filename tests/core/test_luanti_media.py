@@ -65,6 +65,8 @@ def test_every_mods_media_is_indexed_as_luanti_sends_it(tmp_path):
     touch(tmp_path / "mods" / "a" / "textures" / "readme.txt")  # not an image
     touch(tmp_path / "mods" / "a" / "init.lua")  # not in a media folder
     touch(tmp_path / "mods" / "nopack" / "d" / "textures" / "lost.png")  # no modpack.conf: d is no mod
+    touch(tmp_path / "tools" / "textures" / "stray.png")  # no game (no game.conf, no mods/)
+    touch(tmp_path / "textures" / "my_pack" / "pack.png")  # a player's texture pack: not sent
     index = lm.media_index(str(tmp_path), key, image)
     assert {k: [Path(p) for p in v] for k, v in index.files.items()} == {
         "wool_white.png": [wool], "deep.png": [packed], "other.jpg": [media], "game_tex.tga": [game],
