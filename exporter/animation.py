@@ -25,6 +25,7 @@ Sets: the first is what plays now (named after the first active action by object
 then one per action stashed in an NLA track (the importer stashes every further set
 there), sampled by making it the only thing playing on its objects for the moment
 (action and slot assigned, NLA off) and putting the user's assignment back afterwards.
+Sets that all came from one file are written in that file's order (``x_set_index``).
 
 Sets on one timeline (``ExportOptions.one_timeline``, the Irrlicht / Luanti target): Irrlicht
 and Luanti append every set's keys to one timeline per joint and ignore AnimTicksPerSecond,
@@ -64,6 +65,7 @@ NEW_TICKS_PER_SECOND = 4800  # D3DX's default, written with AnimTicksPerSecond f
 # Action custom properties the importer writes (importer/animation.py keeps the same names).
 PROP_SET, PROP_TICKS_PER_FRAME, PROP_TICKS_PER_SECOND = "x_set", "x_ticks_per_frame", "x_ticks_per_second"
 PROP_FILE_TPS, PROP_KEYS, PROP_OPTIONS = "x_anim_ticks_per_second", "x_keys", "x_animation_options"
+PROP_SET_INDEX = "x_set_index"
 _GENERATED = 5  # Keyframe.type enum value of keys the importer added
 _LINEAR = 1
 _WHOLE = 1e-6  # a tick or frame this close to an integer is that integer
@@ -357,6 +359,20 @@ def choose_time_base(actions: list, frames: np.ndarray, fps: float, mode: str = 
     return new_time_base(frames, fps)
 
 
+def in_file_order(plans: list[SetPlan], obs: list) -> list[SetPlan]:
+    """The sets in the order of the file they came from, when each is one of its sets (an
+    action the importer made, with its place); else as planned (what plays first)."""
+    places = []
+    for plan in plans:
+        found = {a.get(PROP_SET_INDEX) for a in _plan_actions(plan, obs)}
+        if len(found) != 1 or not isinstance(next(iter(found)), int):
+            return plans
+        places.append(next(iter(found)))
+    if len(set(places)) != len(places):
+        return plans  # sets of several files: no one order
+    return [p for _, p in sorted(zip(places, plans, strict=True), key=lambda x: x[0])]
+
+
 def _plan_actions(plan, obs: list) -> list:
     if plan.entries is not None:
         return [act for act, _ in plan.entries.values()]
@@ -447,7 +463,7 @@ def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
     one_timeline = bool(getattr(build.options, "one_timeline", False))
     next_start, between = None, []  # one timeline: where the next set starts; sets with keys between frames
     try:
-        for plan in plan_sets(obs):
+        for plan in in_file_order(plan_sets(obs), obs):
             set_keys = keys if plan.entries is None else [k for k in keys
                                                           if owner(k).as_pointer() in plan.entries]
             actions = _plan_actions(plan, obs)

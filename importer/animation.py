@@ -460,7 +460,7 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
 
     actions: list[bpy.types.Action] = []
     first: list[tuple[bpy.types.ID, bpy.types.Action, object]] = []
-    for aset in scene.animation_sets:
+    for set_index, aset in enumerate(scene.animation_sets):
         set_name = aset.name or "Action"
         tracks: dict[int, _Track] = {}
         set_times = np.unique(np.concatenate(
@@ -576,7 +576,7 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                 act.use_fake_user = True
                 actions.append(act)
                 shared = act
-                remember_time_base(act, aset, base, ticks_per_frame, scene.ticks_per_second)
+                remember_time_base(act, aset, base, ticks_per_frame, scene.ticks_per_second, set_index)
                 if k == 0:  # one action per set holds the set's own objects
                     custom_data.keep_set_data(build, act, aset.extras, set_name)
             remember_keys(act, track)
@@ -605,6 +605,7 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
 # --- what the exporter reads back (custom properties on the action) --------------------------
 
 PROP_SET = "x_set"  # the AnimationSet's name as the file wrote it ("" for none)
+PROP_SET_INDEX = "x_set_index"  # its place among the file's sets (the export writes them in that order)
 PROP_TICKS_PER_FRAME = "x_ticks_per_frame"  # file ticks per Blender frame at import
 PROP_TICKS_PER_SECOND = "x_ticks_per_second"  # the time base: ticks per second, 0 = frame numbers
 PROP_FILE_TPS = "x_anim_ticks_per_second"  # the file's AnimTicksPerSecond, -1 when absent
@@ -619,9 +620,10 @@ def key_types_read(anim: Animation) -> str:
 
 
 def remember_time_base(act: bpy.types.Action, aset, base: timebase.TimeBase, ticks_per_frame: float,
-                       file_tps: int | None) -> None:
-    """Keep the file's time base on the action, for the exporter to write back."""
+                       file_tps: int | None, index: int = 0) -> None:
+    """Keep the file's time base (and the set's name and place) on the action, for the exporter."""
     act[PROP_SET] = aset.name or ""
+    act[PROP_SET_INDEX] = int(index)
     act[PROP_TICKS_PER_FRAME] = float(ticks_per_frame)
     act[PROP_TICKS_PER_SECOND] = float(base.ticks_per_second or 0.0)
     act[PROP_FILE_TPS] = -1 if file_tps is None else int(file_tps)

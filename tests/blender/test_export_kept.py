@@ -161,3 +161,24 @@ def test_a_set_that_keys_only_a_skinned_meshs_frame_comes_back(addon, clean_scen
     assert position.times.tolist() == [0, 20, 40]
     np.testing.assert_allclose(position.values, [[0, 0, 0], [0, 0.5, 0], [0, 0, 0]], atol=1e-5)
     assert [m.name for m in model.all_meshes() if m.skin_weights] == [anim.target]  # the mesh's frame
+
+
+def test_sets_come_back_in_the_files_order(addon, clean_scene, xdir):
+    # Default_Action first: it cannot play, so the second set plays, but the file's order stays.
+    head, armature_set = MOB.split("AnimationSet ArmatureAction")
+    armature_set, default_set = armature_set.split("AnimationSet Default_Action")
+    swapped = f"{head}AnimationSet Default_Action{default_set}AnimationSet ArmatureAction{armature_set}"
+    import_x(addon, write_x(xdir, swapped, "first.x"))
+    (rig,) = [ob for ob in bpy.data.objects if ob.type == "ARMATURE"]
+    assert rig.animation_data.action.name == "ArmatureAction"
+    for fmt in ENCODINGS:
+        out = xdir / f"first.{fmt}.x"
+        export(addon, out, format=fmt)
+        assert [s.name for s in reread(addon, out).animation_sets] == ["Default_Action", "ArmatureAction"]
+    # On one timeline (Irrlicht, Luanti) too: Default_Action takes frames 0-40, ArmatureAction
+    # follows and holds the mesh's frame at rest (Irrlicht would keep Default_Action's last key).
+    out = xdir / "first.irr.x"
+    export(addon, out, **{**mod(addon, "exporter.targets").target_values("IRRLICHT"), "path_mode": "AUTO"})
+    assert sets(reread(addon, out)) == {"Default_Action": (["Zombie"], 0, 40),
+                                        "ArmatureAction": (["Armature_Body", "Armature_Head", "Zombie"],
+                                                           41, 43)}
