@@ -38,10 +38,10 @@ from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
 from . import armature
 from . import mesh as mesh_mod
-from .custom_data import CustomData, export_encoding
+from .custom_data import CustomData, export_encoding, unused_materials
 from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
 from .materials import MaterialTable
-from .names import NameTable, full_name
+from .names import NameTable, full_name, name_rule
 from .options import ExportOptions
 from .realize import Realizer
 
@@ -89,12 +89,14 @@ class SceneBuild:
         self.flip = axes.flips_winding(conv)
         self.encoding = export_encoding(self.context, self.options.text_encoding)
         self.custom = CustomData(self.context, self.warn)
-        self.frame_names = NameTable("object", self.warn, self.encoding)
-        self.mesh_names = NameTable("mesh", self.warn, self.encoding)
+        self.name_rule = name_rule(self.options.target, self.options.format)
+        self.frame_names = NameTable("object", self.warn, self.encoding, self.name_rule)
+        self.mesh_names = NameTable("mesh", self.warn, self.encoding, self.name_rule)
         copy = self.options.copy_images or self.options.path_mode == "COPY"
         self.materials = MaterialTable(self.x_dir, copy, self.warn, path_mode=self.options.path_mode,
                                        policy=self.policy)
         self.materials.names.encoding = self.encoding
+        self.materials.names.rule = self.name_rule
 
     def note(self, kind: str, name: str, count: int = 1) -> None:
         """Remember one case of ``kind`` (see ``_NOTES``), told once by :meth:`flush_notes`."""
@@ -194,6 +196,11 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     finally:
         build.realizer.clear()
     build.flush_notes()
+    if build.options.export_materials:
+        # The file's top-level materials no mesh used are written at the top level again.
+        for mat in unused_materials(build.context):
+            if mat.as_pointer() not in build.materials.materials:
+                scene.materials.append(build.materials.get(mat))
     if build.options.export_animation:
         from . import animation
 
