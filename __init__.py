@@ -1,16 +1,20 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""DirectX .x import and export. Registration only: the work lives in the submodules."""
+"""DirectX .x import and export. Registration only: the work lives in the packages.
 
-from . import cli, file_handler, operators
-
-_MODULES = (operators, file_handler, cli)
+Blender's modules are imported when the extension registers, so the bpy-free packages
+(``xfile_core``, ``common``, the entity files, x_convert's planning) load in a plain Python.
+"""
 
 
 def register():
-    for module in _MODULES:
-        module.register()
+    from . import cli, ui
+
+    ui.register()
+    cli.register()
 
 
 def unregister():
-    for module in reversed(_MODULES):
-        module.unregister()
+    from . import cli, ui
+
+    cli.unregister()
+    ui.unregister()

@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from ..write_policy import WritePolicy
+from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from .options import ExportOptions
 
@@ -146,7 +146,8 @@ def export_file(context, filepath: str, options: ExportOptions,
         except XFileError as exc:
             warn(f"cannot write {clips.sidecar_path(path)}: {exc.reason}")
     if getattr(options, "write_fpe", False):
-        from . import fpe, scene
+        from ..fpe import write as fpe
+        from . import scene
 
         fpe.write_entities(scene.chosen_objects(context, options), path, warn)
     s = build.stats

@@ -45,8 +45,9 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from .. import anim_math, compat
-from ..prop_keys import target_key
+from ..blender import compat
+from ..common import anim_math
+from ..common.contract import target_key
 from ..xfile_core.model import (
     KEY_MATRIX,
     KEY_MATRIX_DOC,

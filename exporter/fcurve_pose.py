@@ -19,7 +19,8 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from .. import anim_math, compat
+from ..blender import compat
+from ..common import anim_math
 from .hierarchy import is_bone, solve
 
 _CHANNELS = {"location": 3, "rotation_quaternion": 4, "rotation_euler": 3, "rotation_axis_angle": 4,

@@ -41,8 +41,8 @@ import bpy
 import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from .. import image_files, materials_math
-from ..write_policy import REPLACE, SAME, TAKEN, WritePolicy, free_name, same_bytes, same_file
+from ..common import image_files, materials_math
+from ..common.write_policy import REPLACE, SAME, TAKEN, WritePolicy, free_name, same_bytes, same_file
 from ..xfile_core.model import EffectInstance, EffectParam, Material
 from .names import NameTable, full_name
 

@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from .. import axes
-from ..write_policy import WritePolicy
+from ..common import axes
+from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
 from . import armature

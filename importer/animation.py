@@ -36,12 +36,13 @@ from typing import TYPE_CHECKING
 import bpy
 import numpy as np
 
-from .. import anim_math, compat
-from ..anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
-from ..frame_limits import MAX_FRAME, clamp, scene_range
-from ..prop_keys import target_key
+from ..blender import compat
+from ..common import anim_math, timebase
+from ..common.anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
+from ..common.contract import target_key
+from ..common.frame_limits import MAX_FRAME, clamp, scene_range
 from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
-from . import custom_data, timebase
+from . import custom_data
 
 if TYPE_CHECKING:
     from ..xfile_core.model import Animation, Frame

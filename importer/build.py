@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import bpy
 import numpy as np
 
-from .. import axes
+from ..common import axes
 from ..xfile_core.model import Frame, Mesh, Scene
 from .options import ImportOptions
 

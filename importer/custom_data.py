@@ -22,7 +22,7 @@ import zlib
 import bpy
 import numpy as np
 
-from ..prop_keys import target_key
+from ..common.contract import target_key
 from ..xfile_core import strings
 from ..xfile_core.encode import Encoder
 from ..xfile_core.errors import XFileError

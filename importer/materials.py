@@ -40,7 +40,8 @@ import bpy
 import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from .. import compat, materials_math
+from ..blender import compat
+from ..common import materials_math
 from ..xfile_core.model import Material
 from . import names, textures
 from .build import ImportBuild

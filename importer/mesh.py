@@ -21,7 +21,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from .. import compat
+from ..blender import compat
 from . import geometry, names, normals
 from .build import ImportBuild
 

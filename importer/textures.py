@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from .. import image_files, luanti_media
+from ..common import image_files, luanti_media
 from .build import ImportBuild
 
 SPHERE_EXTENSIONS = (".sph", ".spa")

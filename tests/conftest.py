@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import atexit
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -17,6 +18,23 @@ dev_extension.isolate_user_resources()
 REPO_ROOT = Path(__file__).resolve().parents[1]
 # shared/ sits beside the checkout, both here and in CI's fresh clone.
 SHARED_DIR = REPO_ROOT.parent / "shared"
+
+
+def _checkout_as_package(name: str = "io_scene_x") -> None:
+    """Make ``import io_scene_x.common...`` load this checkout, whatever its folder is called.
+
+    The tests of the bpy-free packages import them so; the root ``__init__`` imports Blender's
+    modules only when registering, so this works in a Python without bpy."""
+    if name in sys.modules:
+        return
+    spec = importlib.util.spec_from_file_location(name, REPO_ROOT / "__init__.py",
+                                                  submodule_search_locations=[str(REPO_ROOT)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+
+
+_checkout_as_package()
 
 
 @pytest.fixture(scope="session")

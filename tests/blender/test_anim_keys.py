@@ -257,7 +257,7 @@ def test_bench_runs_tiny(tmp_path):
 
 def test_batched_conversion_equals_axes_module(addon):
     animation = importlib.import_module(addon.__name__ + ".importer.animation")
-    axes = importlib.import_module(addon.__name__ + ".axes")
+    axes = importlib.import_module(addon.__name__ + ".common.axes")
     rng = np.random.default_rng(7)
     conv = axes.conversion("-Z", "Y") * 2.5
     mats = np.zeros((5, 4, 4))

@@ -163,13 +163,13 @@ def test_rotation_between_keys_is_spherical(importer, clean_scene, angle):
 
 
 def test_x_convert_animation_flags(addon, clean_scene, corpus_dir, tmp_path, capsys):
-    cli = importlib.import_module(addon.__name__ + ".cli")
-    args = cli.build_parser().parse_args(["a.x", "--key-times-are-frames", "--sample-every-frame"])
-    assert cli.animation_options(args) == ({"time_base": "FRAMES", "ticks_per_second": 0.0,
+    arguments = importlib.import_module(addon.__name__ + ".cli.arguments")
+    args = arguments.build_parser().parse_args(["a.x", "--key-times-are-frames", "--sample-every-frame"])
+    assert arguments.animation_options(args) == ({"time_base": "FRAMES", "ticks_per_second": 0.0,
                                             "set_frame_rate": True}, {"sample_every_frame": True})
     src = find(corpus_dir, "kid.x")  # key times 0..79, frame numbers
     out = tmp_path / "kid.blend"
-    assert cli.main([str(src), "-o", str(out), "--time-base", "ticks", "--ticks-per-second", "12",
+    assert addon.cli.main([str(src), "-o", str(out), "--time-base", "ticks", "--ticks-per-second", "12",
                      "--no-frame-rate"]) == 0
     assert "ok " in capsys.readouterr().out
     bpy.ops.wm.open_mainfile(filepath=str(out))
@@ -182,7 +182,7 @@ def test_clips_as_muted_strips_over_the_set(importer, clean_scene):
     """The API a clip list (an FPS Creator .fpe's anim0 = 0,10 ...) uses: one muted NLA strip per
     clip over the set's action, which plays just that part when unmuted."""
     animation = importlib.import_module(importer.__name__ + ".animation")
-    compat = importlib.import_module(importer.__name__.rsplit(".", 1)[0] + ".compat")
+    compat = importlib.import_module(importer.__name__.rsplit(".", 1)[0] + ".blender.compat")
     t = np.arange(0, 21)
     keys = [AnimationKey(2, t, np.stack([t * 1.0, 0 * t, 0 * t], 1))]
     importer.import_scene(bpy.context, one_frame_scene(keys), importer.ImportOptions())

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import importlib
 import shutil
 import subprocess
 import sys
@@ -75,7 +76,7 @@ def test_help_returns_0(addon, capsys):
 
 
 def test_output_naming(addon, tmp_path):
-    out = addon.cli.output_path
+    out = importlib.import_module(addon.__name__ + ".cli.plan").output_path
     src = tmp_path / "cube.x"
     assert out(src, ".glb", None, "txt") == tmp_path / "cube.glb"
     assert out(src, "blend", tmp_path / "o", "txt") == tmp_path / "o" / "cube.blend"

@@ -8,6 +8,7 @@ handed that file kill itself with SIGKILL, as a crash inside Blender would.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import shutil
@@ -69,7 +70,7 @@ def test_two_workers_a_corrupt_file_and_a_killed_worker(addon, repo_root, archiv
     recs = records(report)
     assert len(recs) == 7
     # The report is in input order (the folder's sorted walk), not the order the workers finished in.
-    found, _ = addon.cli.expand_inputs([str(archive)], ".x")
+    found, _ = importlib.import_module(addon.__name__ + ".cli.inputs").expand_inputs([str(archive)], ".x")
     assert [r["input"] for r in json.loads(report.read_text())["records"]] == [str(p) for p, _ in found]
     assert {n for n, r in recs.items() if r["status"] == "ok"} == \
         {"quad.x", "Cube.x", "test_cube_text.x", "test_cube_binary.x", "test_cube_compressed.x"}

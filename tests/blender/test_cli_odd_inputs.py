@@ -4,6 +4,7 @@ many names, named pipes and devices, empty files. Each is settled before any Ble
 
 from __future__ import annotations
 
+import importlib
 import os
 import shutil
 import subprocess
@@ -53,7 +54,8 @@ def test_a_folder_walk_follows_links_but_gives_each_file_once(addon, capsys, loo
     linked.mkdir()
     shutil.copy(looped / "a.x", linked / "c.x")
     os.symlink(linked, looped / "more")  # a linked folder outside the tree is walked too
-    found, problems = addon.cli.expand_inputs([str(looped), str(looped / "again.x"), str(linked)], ".x")
+    expand_inputs = importlib.import_module(addon.__name__ + ".cli.inputs").expand_inputs
+    found, problems = expand_inputs([str(looped), str(looped / "again.x"), str(linked)], ".x")
     assert problems == []
     assert [p for p, _ in found] == [looped / "a.x", looped / "more" / "c.x", looped / "sub" / "b.x"]
     rc, out, _ = run(addon, capsys, "--out-dir", xdir / "out", looped)

@@ -17,7 +17,7 @@ TINY = Path(__file__).resolve().parents[3] / "shared/corpus/directx-sdk-legacy-s
 
 @pytest.fixture
 def compat(addon):
-    return importlib.import_module(addon.__name__ + ".compat")
+    return importlib.import_module(addon.__name__ + ".blender.compat")
 
 
 def test_detected_capabilities_match_this_blender(compat):
@@ -47,7 +47,7 @@ def test_animated_corpus_import_groups_channels_by_bone(addon, clean_scene):
     assert result.objects
     arm = next(ob for ob in bpy.data.objects if ob.type == "ARMATURE")
     ad = arm.animation_data
-    fcurves = importlib.import_module(addon.__name__ + ".compat").slot_fcurves(
+    fcurves = importlib.import_module(addon.__name__ + ".blender.compat").slot_fcurves(
         ad.action, getattr(ad, "action_slot", None))
     assert len(fcurves) > 100
     for fc in fcurves:

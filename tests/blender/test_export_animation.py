@@ -138,7 +138,7 @@ def keyed_action(ob, name: str, keys) -> bpy.types.Action:
 
 def play_with_stashed(addon, ob, playing, stashed) -> None:
     """``playing`` assigned, ``stashed`` in a muted NLA track: how the importer leaves two sets."""
-    compat = mod(addon, "compat")
+    compat = mod(addon, "blender.compat")
 
     def slot(action):
         return action.slots[0] if compat.HAS_SLOTTED_ACTIONS else None
@@ -149,7 +149,7 @@ def play_with_stashed(addon, ob, playing, stashed) -> None:
 
 def _play(addon, ob, action):
     """Make ``action`` play on ``ob`` alone (test helper, as a user would)."""
-    compat = mod(addon, "compat")
+    compat = mod(addon, "blender.compat")
     slot = None
     if compat.HAS_SLOTTED_ACTIONS and len(action.slots):
         slot = action.slots[0]

@@ -91,7 +91,7 @@ def _exported(addon, folder: Path, stem: str) -> dict:
     result_off = export(addon, off)
     ranges = set_ranges(on)
     acts = _actions_by_set()
-    compat = mod(addon, "compat")
+    compat = mod(addon, "blender.compat")
     points, moved = {}, {}
     for name, first, last in ranges:
         start = min(act.frame_range[0] for _, act, _ in acts[name])
@@ -143,7 +143,7 @@ def rig(addon, tmp_path_factory):
             pb.keyframe_insert("rotation_quaternion", frame=frame)
     nod = (ad.action, getattr(ad, "action_slot", None))
     nod[0].name = "Nod"
-    compat = mod(addon, "compat")
+    compat = mod(addon, "blender.compat")
     compat.assign_action(ob, *walk)
     compat.stash_in_nla(ob, *nod)
     bpy.context.scene.frame_set(1)
@@ -225,7 +225,7 @@ def test_blender_made_actions_start_after_each_other(addon, tmp_path):
     its frames, the second follows it: 1-10, 11-31."""
     bpy.ops.wm.read_homefile(use_empty=True)
     ob = cube_object("Box")
-    compat = mod(addon, "compat")
+    compat = mod(addon, "blender.compat")
     acts = []
     for name, (a, b) in (("Slide", (1, 10)), ("Lift", (5, 25))):
         ob.location = (0, 0, 0)
@@ -252,7 +252,7 @@ def test_targets_and_command_line(addon):
     assert targets.options_for("IRRLICHT").one_timeline is True
     others = [t.key for t in targets.TARGETS if t.key != "IRRLICHT"]
     assert others and all(targets.options_for(key).one_timeline is False for key in others)
-    cli = mod(addon, "cli")
+    cli = mod(addon, "cli.arguments")
     parse = cli.build_parser().parse_args
     assert cli.animation_options(parse(["a.blend", "--one-timeline"]))[1]["one_timeline"] is True
     assert cli.animation_options(parse(["a.blend", "--no-one-timeline"]))[1]["one_timeline"] is False

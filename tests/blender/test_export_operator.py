@@ -32,7 +32,7 @@ def test_operator_axes_and_scale_reach_the_exporter(addon, clean_scene, xdir):
     bpy.ops.export_scene.directx_x(filepath=str(path), axis_forward="Y", axis_up="Z", global_scale=10.0)
     (frame,) = mod(addon, "xfile_core").read_file(str(path)).frames
     # the inverse of the importer's conversion for the same axes, translation scaled
-    conv = mod(addon, "axes").conversion("Y", "Z")
+    conv = mod(addon, "common.axes").conversion("Y", "Z")
     np.testing.assert_allclose(frame.matrix[3, :3], (np.linalg.inv(conv) @ [10.0, 20.0, 30.0]), atol=1e-4)
 
 

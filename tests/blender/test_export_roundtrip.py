@@ -219,7 +219,7 @@ def test_round_trip_custom_normals(addon, clean_scene, xdir):
     rng = np.random.default_rng(7)
     n = rng.normal(size=(len(me.loops), 3)) + np.array([0.0, 0.0, 3.0])  # tilted, different per corner
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    mod(addon, "compat").set_custom_normals(me, n.astype(np.float32))
+    mod(addon, "blender.compat").set_custom_normals(me, n.astype(np.float32))
     me.update()
     stored = np.empty(len(me.loops) * 3, np.float32)
     me.corner_normals.foreach_get("vector", stored)

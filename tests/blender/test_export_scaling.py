@@ -55,7 +55,7 @@ def test_a_still_bezier_segment_is_written_as_its_end_keys(addon, clean_scene, x
     moving = cube_object("Moving")
     key_object(moving, 0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     key_object(moving, 10, (5.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    fcurves = mod(addon, "compat").slot_fcurves(still.animation_data.action,
+    fcurves = mod(addon, "blender.compat").slot_fcurves(still.animation_data.action,
                                                 getattr(still.animation_data, "action_slot", None))
     assert {k.interpolation for fc in fcurves for k in fc.keyframe_points} == {"BEZIER"}
     path = xdir / "still.x"

@@ -81,7 +81,7 @@ def test_bones_become_frames_with_skin_weights(addon, clean_scene, xdir):
     skinned = np.zeros_like(pos)
     for s in m.skin_weights:
         skinned[s.indices] += s.weights[:, None] * (pos[s.indices] @ s.offset @ world(frames[s.bone][0]))
-    conv = mod(addon, "axes").conversion()
+    conv = mod(addon, "common.axes").conversion()
     blender = skinned[:, :3] @ conv.T  # file -> Blender axes
     got = blender[np.lexsort(np.round(blender, 4).T[::-1])]
     expect = deformed_world(box)

@@ -23,7 +23,7 @@ def test_the_target_is_the_first_choice_and_lists_every_target(addon):
     prop = bpy.ops.export_scene.directx_x.get_rna_type().properties["target"]
     assert [i.identifier for i in prop.enum_items] == ["D3DX", "IRRLICHT", "GAMEGURU", "XNA", "MMD", "ASSIMP"]
     assert prop.default == "D3DX"
-    assert addon.operators.EXPORT_PANELS[0] == ("Target", ("target",))
+    assert addon.ui.operators.EXPORT_PANELS[0] == ("Target", ("target",))
     # The default target is the default options: choosing nothing changes nothing.
     targets = mod(addon, "exporter.targets")
     assert targets.options_for("D3DX") == mod(addon, "exporter.options").ExportOptions()
@@ -33,17 +33,17 @@ def test_choosing_a_target_sets_the_options_and_switching_back_resets_them(addon
     op = _operator_defaults()
     op.target = "IRRLICHT"
     op.format = "bzip"  # Irrlicht reads no MSZIP: the target must take it back to text
-    addon.operators._apply_target(op, None)
+    addon.ui.operators._apply_target(op, None)
     assert (op.format, op.float_size, op.global_scale, op.path_mode) == ("txt", "32", 10.0, "COPY")
     op.target = "MMD"
-    addon.operators._apply_target(op, None)
+    addon.ui.operators._apply_target(op, None)
     assert (op.export_skin, op.export_animation, op.global_scale) == (False, False, 1.0)
     # The user may still change any option after choosing; the options follow the properties.
     op.export_animation = True
-    options = addon.operators.options_from_properties(op, mod(addon, "exporter.options").ExportOptions)
+    options = addon.ui.operators.options_from_properties(op, mod(addon, "exporter.options").ExportOptions)
     assert (options.export_skin, options.export_animation, options.path_mode) == (False, True, "COPY")
     op.target = "D3DX"
-    addon.operators._apply_target(op, None)
+    addon.ui.operators._apply_target(op, None)
     assert (op.export_skin, op.export_animation, op.path_mode, op.instance_meshes) == \
         (True, True, "AUTO", False)
 

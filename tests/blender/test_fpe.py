@@ -81,7 +81,7 @@ def make_entity_folder(xdir: Path) -> Path:
 
 
 def fpe(addon):
-    return importlib.import_module(addon.__name__ + ".importer.fpe")
+    return importlib.import_module(addon.__name__ + ".fpe.build")
 
 
 def import_entity(addon, path: Path):
@@ -371,7 +371,7 @@ def test_a_map_a_field_names_wins_over_the_one_the_skins_name_suggests(addon, cl
 def test_a_material_without_principled_bsdf_gets_no_map(addon, clean_scene, xdir):
     """wire() leaves a material a user rebuilt without Principled BSDF alone (the wrapper would
     add a second BSDF and output that nothing renders); the entity import then warns."""
-    maps = importlib.import_module(addon.__name__ + ".importer.material_maps")
+    maps = importlib.import_module(addon.__name__ + ".fpe.build_maps")
     mat = bpy.data.materials.new("Glow")
     if not mat.node_tree:
         mat.use_nodes = True

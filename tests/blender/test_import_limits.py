@@ -18,7 +18,7 @@ MAX_FRAME = 1048574  # Blender's MAXFRAME
 def fcurve_keys(addon, ob) -> list[list[float]]:
     """The key frames of each of the object's F-curves."""
     ad = ob.animation_data
-    fcurves = mod(addon, "compat").slot_fcurves(ad.action, getattr(ad, "action_slot", None))
+    fcurves = mod(addon, "blender.compat").slot_fcurves(ad.action, getattr(ad, "action_slot", None))
     return [[k.co[0] for k in fc.keyframe_points] for fc in fcurves]
 
 
@@ -78,7 +78,7 @@ def test_entity_clips_past_the_action_and_past_the_frame_limit(addon, clean_scen
     write_x(xdir, MODEL, "m.x")
     fields = "model = m.x\nanim0 = 0,99999999999\nanim1 = 200,300\nanim2 = 350,360\nanim3 = 99999999999,5\n"
     (xdir / "Far.fpe").write_text(fields)
-    fpe = mod(addon, "importer.fpe")
+    fpe = mod(addon, "fpe.build")
     result = fpe.import_fpe(bpy.context, str(xdir / "Far.fpe"))
     (body,) = result.objects
     # Past the action's end (0..100) a clip plays the held last pose, at its own frames.

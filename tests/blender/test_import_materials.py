@@ -43,7 +43,7 @@ def principled(mat: bpy.types.Material) -> PrincipledBSDFWrapper:
 
 
 def math_module(addon):
-    return importlib.import_module(addon.__name__ + ".materials_math")
+    return importlib.import_module(addon.__name__ + ".common.materials_math")
 
 
 def test_material_values_map_to_principled(addon, clean_scene, xdir):

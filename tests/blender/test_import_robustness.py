@@ -50,7 +50,7 @@ AnimationSet Spin {{ Animation {{ {{ Bone }}
     action = bpy.data.objects["Bone"].animation_data.action
     from importlib import import_module
 
-    compat = import_module(addon.__name__ + ".compat")
+    compat = import_module(addon.__name__ + ".blender.compat")
     ad = bpy.data.objects["Bone"].animation_data
     fcurves = compat.slot_fcurves(action, getattr(ad, "action_slot", None))
     assert len(fcurves) >= 4

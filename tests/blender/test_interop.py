@@ -181,7 +181,7 @@ def key_times(path: Path) -> dict[int, float]:
 def blender_points(addon, frames: dict[int, float]) -> dict[int, np.ndarray]:
     """Every mesh object's evaluated (deformed) vertices at each frame, in file coordinates,
     by the tick ``frames`` maps to that frame."""
-    axes = mod(addon, "axes")
+    axes = mod(addon, "common.axes")
     to_file = np.linalg.inv(axes.conversion("-Z", "Y"))
     scene = bpy.context.scene
     out = {}

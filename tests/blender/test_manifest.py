@@ -62,17 +62,20 @@ def test_zip_name_follows_id_and_version(built_zip, manifest):
     assert built_zip.name == f"{manifest['id']}-{manifest['version']}.zip"
 
 
-def test_zip_holds_the_add_on(built_zip):
+def test_zip_holds_the_add_on(built_zip, repo_root):
     names = set(zipfile.ZipFile(built_zip).namelist())
-    for required in ("blender_manifest.toml", "__init__.py", "operators.py", "file_handler.py", "cli.py",
-                     "xfile_core/__init__.py", "xfile_core/errors.py", "xfile_core/model.py",
-                     "importer/options.py", "exporter/options.py"):
-        assert required in names, f"{required} missing from {built_zip.name}"
+    dev = ("tests", "bench", "samples", "scripts", "build", "docs")
+    modules = {p.relative_to(repo_root).as_posix() for p in repo_root.rglob("*.py")
+               if p.relative_to(repo_root).parts[0] not in dev and "__pycache__" not in p.parts}
+    assert {"__init__.py", "xfile_core/model.py", "ui/operators.py", "cli/batch.py"} <= modules
+    missing = sorted(modules - names)
+    assert not missing, f"{missing} missing from {built_zip.name}"
+    assert "blender_manifest.toml" in names
 
 
 def test_zip_leaves_out_dev_files(built_zip):
     names = zipfile.ZipFile(built_zip).namelist()
-    dev_prefixes = ("tests/", "bench/", ".ci/", ".git", "samples/", "scripts/", "build/")
+    dev_prefixes = ("tests/", "bench/", ".ci/", ".git", "samples/", "scripts/", "build/", "docs/")
     assert not [n for n in names if n.startswith(dev_prefixes)]
     assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]
     assert not {"Makefile", "pyproject.toml", ".gitignore"} & set(names)

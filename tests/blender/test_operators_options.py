@@ -157,7 +157,7 @@ def test_path_mode_copy_and_the_old_copy_images_switch(addon, clean_scene, xdir,
 
 
 def test_panels_draw_every_option_once_and_the_collection_exporter_fewer(addon):
-    ops = addon.operators
+    ops = addon.ui.operators
     props = bpy.ops.export_scene.directx_x.get_rna_type().properties
     visible = {p.identifier for p in props if not p.is_hidden and p.identifier != "rna_type"}
     # filepath and check_existing belong to the file browser itself.

@@ -45,8 +45,8 @@ def test_operators_are_registered(addon):
 
 
 def test_menu_entries(addon):
-    assert addon.operators.menu_func_import in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()
-    assert addon.operators.menu_func_export in bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
+    assert addon.ui.operators.menu_func_import in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()
+    assert addon.ui.operators.menu_func_export in bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
 
 
 def test_file_handler(addon):
@@ -85,7 +85,7 @@ def test_properties_map_to_options_with_the_same_defaults(addon, which):
     missing = [f.name for f in dataclasses.fields(cls) if f.name not in defaults]
     assert not missing, f"options without an operator property: {missing}"
     # The operator's own conversion of its default values gives the dataclass defaults.
-    built = addon.operators.options_from_properties(SimpleNamespace(**defaults), cls)
+    built = addon.ui.operators.options_from_properties(SimpleNamespace(**defaults), cls)
     assert built == cls()
 
 
@@ -94,7 +94,7 @@ def test_options_conversion_casts_and_keeps_values(addon):
     defaults = _rna_defaults(bpy.ops.export_scene.directx_x)
     values = dict(defaults, format="bzip", float_size="64", global_scale=2.5, collection="Props",
                   triangulate=True, axis_up="Z", axis_forward="Y")
-    opts = addon.operators.options_from_properties(SimpleNamespace(**values), export_cls)
+    opts = addon.ui.operators.options_from_properties(SimpleNamespace(**values), export_cls)
     assert opts.format == "bzip"
     assert opts.float_size == 64 and isinstance(opts.float_size, int)
     assert (opts.global_scale, opts.collection, opts.triangulate) == (2.5, "Props", True)
@@ -114,7 +114,7 @@ def test_enum_items_match_what_the_options_accept(addon):
 
 @pytest.mark.parametrize("which", ["import", "export"])
 def test_every_visible_property_is_drawn_once(addon, which):
-    ops = addon.operators
+    ops = addon.ui.operators
     if which == "import":
         op, panels, top = bpy.ops.import_scene.directx_x, ops.IMPORT_PANELS, ops.IMPORT_TOP
     else:
@@ -149,8 +149,8 @@ def test_disable_removes_everything_and_enable_restores(addon):
         assert not hasattr(bpy.types, IMPORT_OP)
         assert not hasattr(bpy.types, EXPORT_OP)
         assert not hasattr(bpy.types, HANDLER)
-        assert addon.operators.menu_func_import not in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()
-        assert addon.operators.menu_func_export not in bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
+        assert addon.ui.operators.menu_func_import not in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()
+        assert addon.ui.operators.menu_func_export not in bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
         assert addon.cli._handle is None
         assert addon.__name__ not in {a.module for a in bpy.context.preferences.addons}
     finally:

@@ -289,7 +289,7 @@ def test_import_from_edit_mode_restores_the_users_mode(importer, clean_scene):
 
 def test_weight_paths_agree_and_bmesh_keeps_normals_and_uvs(addon, clean_scene):
     armature = importlib.import_module(addon.__name__ + ".importer.armature")
-    compat = importlib.import_module(addon.__name__ + ".compat")
+    compat = importlib.import_module(addon.__name__ + ".blender.compat")
     rng = np.random.default_rng(3)
     n = 400
     obs = []

@@ -214,7 +214,7 @@ def luanti(addon):
     """The add-on's luanti_media with an empty tree cache, before and after the test."""
     import importlib
 
-    lm = importlib.import_module(addon.__name__ + ".luanti_media")
+    lm = importlib.import_module(addon.__name__ + ".common.luanti_media")
     lm.forget()
     yield lm
     lm.forget()
@@ -291,4 +291,4 @@ def textures_key(addon):
 def image_files(addon):
     import importlib
 
-    return importlib.import_module(addon.__name__ + ".image_files")
+    return importlib.import_module(addon.__name__ + ".common.image_files")

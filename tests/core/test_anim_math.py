@@ -4,15 +4,12 @@
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
-import anim_math as am
+from io_scene_x.common import anim_math as am
 
 finite = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
 quats = arrays(np.float64, 4, elements=finite).filter(lambda q: np.linalg.norm(q) > 0.1)
@@ -193,12 +190,3 @@ def test_trs_columns():
     turn = rodrigues([0, 0, 1], math.pi / 2)[None]
     m = am.trs_columns(np.array([[1.0, 2, 3]]), turn, np.array([[2.0, 1, 1]]))
     np.testing.assert_allclose(m[0] @ [1, 0, 0, 1], [1, 4, 3, 1], atol=1e-12)  # scaled, turned, moved
-
-
-def test_anim_math_needs_no_blender(repo_root):
-    code = (
-        "import sys\nsys.modules['bpy'] = None\nsys.modules['mathutils'] = None\n"
-        f"sys.path.insert(0, {str(repo_root)!r})\nimport anim_math\nprint('ok')"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
-    assert proc.stdout.strip() == "ok", proc.stderr

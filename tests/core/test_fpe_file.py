@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-import fpe_file
+from io_scene_x.fpe import entity as fpe_file
 
 SAMPLE = (b";header\r\ndesc   = caf\xe9 guard\r\nmodel  = AI.X\r\n\r\nanim0  = 190,209\r\nanim1 =5,5\r\n"
           b"not a field\r\n")

@@ -3,8 +3,8 @@
 
 from __future__ import annotations
 
-import fpe_file
-import fpe_maps as fm
+from io_scene_x.fpe import entity as fpe_file
+from io_scene_x.fpe import maps as fm
 
 
 def _derived(skin, effect):

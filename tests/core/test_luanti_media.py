@@ -7,8 +7,7 @@ import os
 from pathlib import Path
 
 import pytest
-
-import luanti_media as lm
+from io_scene_x.common import luanti_media as lm
 
 
 def key(name: str) -> str:

@@ -6,8 +6,7 @@ from __future__ import annotations
 import struct
 
 import pytest
-
-import image_files
+from io_scene_x.common import image_files
 
 
 def tga_header(cmap_type=0, image_type=2, width=4, height=4, depth=32, descriptor=8) -> bytes:

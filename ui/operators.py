@@ -153,14 +153,14 @@ def draw_panels(op: bpy.types.Operator, layout: bpy.types.UILayout, panels) -> N
 
 
 def _target_items():
-    from .exporter.targets import TARGETS
+    from ..exporter.targets import TARGETS
 
     return [(t.key, t.label, t.description) for t in TARGETS]
 
 
 def _apply_target(op, _context) -> None:
     """Set the options the chosen target controls; the user can still change each afterwards."""
-    from .exporter.targets import target_values
+    from ..exporter.targets import target_values
 
     for name, value in target_values(op.target).items():
         setattr(op, name, str(value) if isinstance(getattr(op, name), str) else value)
@@ -251,7 +251,7 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
 
     def to_options(self):
         """The typed ImportOptions for the current property values."""
-        from .importer.options import ImportOptions
+        from ..importer.options import ImportOptions
 
         return options_from_properties(self, ImportOptions)
 
@@ -272,10 +272,10 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
         return [self.filepath]
 
     def execute(self, context):
-        from .file_checks import not_regular
-        from .importer import import_file
-        from .importer.fpe import import_fpe
-        from .xfile_core import XFileError
+        from ..common.file_checks import not_regular
+        from ..fpe.build import import_fpe
+        from ..importer import import_file
+        from ..xfile_core import XFileError
 
         options = self.to_options()
         paths = self.paths()
@@ -419,7 +419,7 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
 
     def to_options(self):
         """The typed ExportOptions for the current property values."""
-        from .exporter.options import ExportOptions
+        from ..exporter.options import ExportOptions
 
         return options_from_properties(self, ExportOptions)
 
@@ -432,8 +432,8 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
         draw_panels(self, layout, export_panels(is_file_browser(context)))
 
     def execute(self, context):
-        from .exporter import export_file
-        from .xfile_core import XFileError
+        from ..exporter import export_file
+        from ..xfile_core import XFileError
 
         options = self.to_options()
         path = bpy.path.abspath(self.filepath)

@@ -17,7 +17,7 @@ import re
 from collections.abc import Iterator
 from pathlib import Path
 
-from .file_checks import not_regular
+from ..common.file_checks import not_regular
 
 X_EXT = ".x"
 FPE_EXT = ".fpe"

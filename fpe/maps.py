@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # no import at run time: the codec tests load this file on its own
-    from .fpe_file import Entity
+    from .entity import Entity
 
 # What a map is for; the importer wires each kind into the material.
 BASE_COLOR = "base_color"

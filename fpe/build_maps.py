@@ -16,7 +16,7 @@ from __future__ import annotations
 import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from .. import fpe_maps
+from . import maps as fpe_maps
 
 _WRAPPED = {fpe_maps.BASE_COLOR: "base_color_texture", fpe_maps.NORMAL: "normalmap_texture",
             fpe_maps.SPECULAR: "specular_texture", fpe_maps.METALLIC: "metallic_texture",

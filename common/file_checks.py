@@ -14,8 +14,8 @@ import os
 import stat
 from pathlib import Path
 
-from .xfile_core.errors import XFileError
-from .xfile_core.header import HEADER_SIZE, parse_header
+from ..xfile_core.errors import XFileError
+from ..xfile_core.header import HEADER_SIZE, parse_header
 
 _KINDS = ((stat.S_ISFIFO, "a named pipe"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a folder"))

@@ -28,14 +28,16 @@ import os
 import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from .. import compat, fpe_maps
-from ..fpe_file import Entity, parse_entity
-from ..frame_limits import MAX_FRAME, clip_range
+from ..blender import compat
+from ..common.frame_limits import MAX_FRAME, clip_range
+from ..importer import textures
+from ..importer.build import ImportBuild
+from ..importer.options import ImportOptions
 from ..xfile_core import XFileError
 from ..xfile_core.model import Scene
-from . import material_maps, textures
-from .build import ImportBuild
-from .options import ImportOptions
+from . import build_maps as material_maps
+from . import maps as fpe_maps
+from .entity import Entity, parse_entity
 
 
 def read_entity(path: str) -> Entity:
@@ -49,7 +51,7 @@ def import_fpe(context, filepath: str, options: ImportOptions | None = None, pro
 
     XFileError when the entity names no model or its model is not found (or is a bad file).
     """
-    from . import _remove_new, _snapshot, import_file
+    from ..importer import _remove_new, _snapshot, import_file
 
     options = options or ImportOptions()
     filepath = os.path.abspath(os.fspath(filepath))
@@ -114,7 +116,7 @@ def _roots(objects: list[bpy.types.Object]) -> list[bpy.types.Object]:
 
 def _texture_finder(build: ImportBuild, ent: Entity, model_dir: str) -> textures.TextureFinder:
     """Textures an entity names are looked up beside it, then beside its model."""
-    from .materials import split_folders
+    from ..importer.materials import split_folders
 
     here = os.path.dirname(ent.path)
     extra = (model_dir,) if os.path.normcase(model_dir) != os.path.normcase(here) else ()

@@ -17,9 +17,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from . import image_files
-from .write_policy import SAME, WritePolicy, free_name, same_file
-from .xfile_core.tree import DataObject, Document
+from ..common import image_files
+from ..common.write_policy import SAME, WritePolicy, free_name, same_file
+from ..xfile_core.tree import DataObject, Document
 
 MODES = ("AUTO", "ABSOLUTE", "RELATIVE", "MATCH", "STRIP", "COPY")
 
@@ -46,7 +46,7 @@ def _is_absolute(name: str) -> bool:
 
 class _Rewriter:
     def __init__(self, src: Path, dst: Path, mode: str, policy: WritePolicy) -> None:
-        from .importer.textures import TextureFinder
+        from ..importer.textures import TextureFinder
 
         self.finder = TextureFinder(os.path.dirname(os.path.abspath(src)))
         self.out_dir = os.path.dirname(os.path.abspath(dst))
@@ -61,7 +61,7 @@ class _Rewriter:
 
     def name(self, part: str) -> str:
         """What to write for one texture name."""
-        from .importer.textures import name_variants
+        from ..importer.textures import name_variants
 
         if self.mode == "STRIP":
             return _slashed(part).rsplit("/", 1)[-1]
@@ -80,7 +80,7 @@ class _Rewriter:
             return _slashed(os.path.abspath(path))
 
     def _copy(self, part: str, path: str) -> str:
-        from .xfile_core.writer import write_atomically
+        from ..xfile_core.writer import write_atomically
 
         if path in self.copied:
             return self.copied[path]

@@ -20,8 +20,8 @@ from collections.abc import Callable
 import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from ..fpe_file import Entity, parse_entity, render
-from ..frame_limits import clip_range
+from ..common.frame_limits import clip_range
+from .entity import Entity, parse_entity, render
 
 
 def entity_roots(objects: list[bpy.types.Object]) -> list[bpy.types.Object]:

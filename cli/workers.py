@@ -29,8 +29,9 @@ from pathlib import Path
 
 import bpy
 
-from .cli import Record, Task, convert_task
-from .cli_outputs import remove_leftovers
+from .convert import convert_task
+from .outputs import remove_leftovers
+from .plan import Record, Task
 
 READY = "@@x_convert ready"
 RESULT_PREFIX = "@@x_convert result "
@@ -49,7 +50,7 @@ def worker_command(blender: str | None = None) -> tuple[list[str], bool]:
     binary = blender or bpy.app.binary_path
     if blender or not getattr(bpy.app, "module", not binary):
         return [binary, "--background", "--command", "x_convert", "--worker"], False
-    script = Path(__file__).resolve().parent / "scripts" / "x_convert.py"
+    script = Path(__file__).resolve().parents[1] / "scripts" / "x_convert.py"
     if not script.is_file():
         raise RuntimeError(f"--jobs needs {script} (a checkout) or a Blender binary")
     return [sys.executable, str(script), "--worker"], True
@@ -151,7 +152,7 @@ def _start(verbose: bool, blender: str | None) -> tuple[_Worker | None, str]:
     for _ in range(START_ATTEMPTS):
         try:
             w = _Worker(verbose, blender)
-        except OSError as exc:  # a --blender that is not there or cannot run
+        except (OSError, RuntimeError) as exc:  # a --blender that cannot run, no worker script
             return None, f"no worker process would start ({exc})"
         if w.read(READY) is not None:
             return w, ""

@@ -31,8 +31,8 @@ import secrets
 import shutil
 from pathlib import Path
 
-from .write_policy import SAME, WritePolicy, free_name, same_file
-from .xfile_core.atomic import file_mode, fsync_folder, fsync_path, temp_prefix
+from ..common.write_policy import SAME, WritePolicy, free_name, same_file
+from ..xfile_core.atomic import file_mode, fsync_folder, fsync_path, temp_prefix
 
 GLB_MAGIC = b"glTF"
 FBX_MAGIC = b"Kaydara FBX Binary  \x00"

@@ -1,0 +1,92 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""``x_convert``: arguments, then the plan, then the conversions (here or in worker
+processes), then the report. Registered as a Blender command line command (``blender -c
+x_convert ...``) by the package, and run from a checkout by ``scripts/x_convert.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from .arguments import build_parser, usage_error
+from .convert import convert_task
+from .plan import _RESERVED, Record, Task, plan, reserved_paths
+from .report import Progress, print_record, write_report
+
+
+def main(argv: list[str]) -> int:
+    """Convert the inputs named in ``argv``; 0 when none failed, 1 when any failed, 2 on usage errors."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse exits on --help and on usage errors; a command must return
+        return int(e.code or 0)
+    if args.worker:
+        from . import workers as cli_workers
+
+        return cli_workers.worker_main(args.verbose)
+    usage = usage_error(args)
+    if usage:
+        print(f"x_convert: {usage}", file=sys.stderr)
+        return 2
+    if args.out_dir:
+        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    # Files changed since (this run's, or someone else's meanwhile) are never replaced by files
+    # written beside an output; the margin covers the file system's coarser clock.
+    since = time.time_ns() - 50_000_000
+    items = plan(args)
+    tasks = [t for t in items if isinstance(t, Task)]
+    with tempfile.TemporaryDirectory(prefix="x_convert-") as scratch:
+        reserved = os.path.join(scratch, "reserved.json")
+        with open(reserved, "w", encoding="utf-8") as fh:
+            json.dump(reserved_paths(items, args), fh)
+        for t in tasks:
+            t.reserved_file, t.since_ns = reserved, since
+        try:
+            return _run(args, items, tasks)
+        finally:
+            _RESERVED.pop(reserved, None)
+
+
+def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]) -> int:
+    """Convert the planned tasks, print a line each and the summary; the exit code."""
+    total = len(items)
+    progress = Progress(total)
+    records: list[Record] = []
+
+    def done(rec: Record) -> None:
+        records.append(rec)
+        progress.clear()
+        print_record(rec, args.verbose)
+        progress.step(rec)
+
+    if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout or args.blender):
+        from . import workers as cli_workers
+
+        for rec in items:
+            if isinstance(rec, Record):
+                done(rec)
+        for rec in cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout, args.blender):
+            done(rec)
+    else:
+        for item in items:
+            done(item if isinstance(item, Record) else convert_task(item, args.verbose))
+    progress.close()
+    failed = sum(r.status == "failed" for r in records)
+    skipped = sum(r.status == "skipped" for r in records)
+    converted = sum(r.status == "ok" for r in records)
+    tail = ", ".join(f"{n} {what}" for n, what in ((skipped, "skipped"), (failed, "failed")) if n)
+    print(f"{converted} of {total} converted" + (f" ({tail})" if tail else ""))
+    if args.report:
+        # In input order, whatever order the workers finished in.
+        where = {id(item): i for i, item in enumerate(items)}
+        where.update({t.src: i for i, t in enumerate(items) if isinstance(t, Task)})
+        records.sort(key=lambda r: where.get(id(r), where.get(r.input, total)))
+        write_report(Path(args.report), records)
+    return 1 if failed else 0
