@@ -11,18 +11,34 @@ PYTHON_5.3.1 := $(or $(lastword $(wildcard $(shell pyenv root 2>/dev/null)/versi
 PYTHON_FOR    = $(if $(filter 5.3.1,$(1)),$(PYTHON_5.3.1),$(PYTHON))
 # bpy 4.4.0's wheel is built against numpy 1 but does not pin it.
 EXTRA_4.4.0  := numpy<2
+BUILD    := build
 MATRIX_CHECK := $(BUILD)/tested
 VENV      = $(CACHE)/venv-bpy-$(1)
 PY        = $(call VENV,$(1))/bin/python
 PY5      := $(call PY,5.0.1)
 # ruff is pinned: a newer one may bring new rules into the selected sets.
 PACKAGES := numpy pytest hypothesis ruff==0.17.7
-BUILD    := build
+# tests/core also runs in a Python that has no bpy at all: the codec and the bpy-free packages
+# must not need Blender.
+CORE_VENV := $(CACHE)/venv-core
+CORE_PY   := $(CORE_VENV)/bin/python
 
-.PHONY: setup test lint demo package bench clean no-python-%
+.PHONY: setup demo-setup assimp test lint demo package bench clean no-python-%
 
-setup: $(foreach v,$(VERSIONS),$(if $(call PYTHON_FOR,$(v)),$(call VENV,$(v))/.stamp,no-python-$(v)))
+setup: $(foreach v,$(VERSIONS),$(if $(call PYTHON_FOR,$(v)),$(call VENV,$(v))/.stamp,no-python-$(v))) \
+       $(CORE_VENV)/.stamp assimp
+
+# The demo needs one Blender line and Assimp; `make test` sets up the rest.
+demo-setup: $(call VENV,5.0.1)/.stamp assimp
+
+assimp:
 	@command -v assimp >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y assimp-utils; }
+
+$(CORE_VENV)/.stamp: Makefile
+	@mkdir -p $(CACHE)
+	test -x $(CORE_PY) || $(PYTHON) -m venv $(CORE_VENV)
+	$(CORE_PY) -m pip install --quiet numpy pytest hypothesis
+	@touch $@
 
 # The stamp makes a second run instant; an edit here (a new pin) makes pip run again.
 $(CACHE)/venv-bpy-%/.stamp: Makefile
@@ -42,6 +58,8 @@ lint: setup
 # that did not run (locally a missing Python 3.13 is only a warning, in CI it fails).
 test: lint
 	@rm -rf $(MATRIX_CHECK); mkdir -p $(MATRIX_CHECK)
+	@echo "== pytest tests/core without bpy"
+	$(CORE_PY) -m pytest tests/core
 	@for v in $(VERSIONS); do \
 	  if [ ! -x $(call VENV,$$v)/bin/python ]; then echo "!! bpy $$v: no environment, not run"; continue; fi; \
 	  echo "== pytest with bpy $$v"; \
@@ -51,7 +69,7 @@ test: lint
 	@$(PYTHON) scripts/check_matrix.py $(MATRIX_CHECK) $(VERSIONS)
 
 # The main job on the bundled sample: codec info, an encoding conversion, import, .blend, preview.
-demo: setup
+demo: demo-setup
 	$(PY5) samples/main_job.py samples/sample.x
 
 package: setup
