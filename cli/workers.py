@@ -23,7 +23,6 @@ import subprocess
 import sys
 import tempfile
 import threading
-import time
 from dataclasses import asdict
 from pathlib import Path
 
@@ -35,9 +34,6 @@ from .plan import Record, Task
 
 READY = "@@x_convert ready"
 RESULT_PREFIX = "@@x_convert result "
-# Tests only: a worker handed a file of this name kills itself, as a crash in Blender would.
-CRASH_ENV = "X_CONVERT_TEST_CRASH_ON"
-HANG_ENV = "X_CONVERT_TEST_HANG_ON"  # ... or hangs, as a converter stuck in a loop would
 START_ATTEMPTS = 3
 ISOLATED = "IO_SCENE_X_ISOLATED_RESOURCES"  # set by scripts/dev_extension.py with its temp folder
 
@@ -65,25 +61,14 @@ def worker_main(verbose: bool = False) -> int:
     os.dup2(sink, 1)
     os.close(sink)
     channel.write(READY + "\n")
-    crash_on, hang_on = os.environ.get(CRASH_ENV), os.environ.get(HANG_ENV)
     for line in sys.stdin:
         if not line.strip():
             continue
         task = Task(**json.loads(line))
-        if crash_on and os.path.basename(task.src) == crash_on:
-            _die()
-        if hang_on and os.path.basename(task.src) == hang_on:
-            time.sleep(3600)
         rec = convert_task(task, verbose=True)  # fd 1 already leads nowhere
         channel.write(RESULT_PREFIX + json.dumps(asdict(rec)) + "\n")
     channel.close()
     return 0
-
-
-def _die() -> None:
-    if hasattr(signal, "SIGKILL"):
-        os.kill(os.getpid(), signal.SIGKILL)
-    os._exit(134)
 
 
 class _Worker:

@@ -2,8 +2,8 @@
 """x_convert on an archive: worker processes, a crashed worker, a corrupt file, report, shards, resume.
 
 Each run is scripts/x_convert.py in its own process, as a user runs it; the workers are
-more processes of the same script. ``X_CONVERT_TEST_CRASH_ON`` (tests only) makes the worker
-handed that file kill itself with SIGKILL, as a crash inside Blender would.
+more processes of the same script, or of tests/blender/blender_stand_in.py standing in for a
+Blender binary (``--blender``), which can also crash or hang at a file, as a Blender would.
 """
 
 from __future__ import annotations
@@ -48,6 +48,16 @@ def x_convert(repo_root, *argv, env=None) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, check=False, timeout=600, env=full_env)
 
 
+def stand_in_blender(folder: Path) -> tuple[Path, dict[str, str]]:
+    """A program that takes a Blender binary's worker command line (blender_stand_in.py), and the
+    environment it logs its starts through."""
+    binary = folder / "blender"
+    stand_in = Path(__file__).with_name("blender_stand_in.py")
+    binary.write_text(f'#!/bin/sh\nexec "{sys.executable}" "{stand_in}" "$@"\n')
+    binary.chmod(0o755)
+    return binary, {"STAND_IN_LOG": str(folder / "stand_in.log")}
+
+
 def records(path: Path) -> dict[str, dict]:
     data = json.loads(path.read_text())
     return {Path(r["input"]).name: r for r in data["records"]}
@@ -55,8 +65,9 @@ def records(path: Path) -> dict[str, dict]:
 
 def test_two_workers_a_corrupt_file_and_a_killed_worker(addon, repo_root, archive, xdir):
     out, report = xdir / "out", xdir / "report.json"
-    proc = x_convert(repo_root, "--jobs", "2", "--format", "bzip", "--out-dir", out, "--report", report,
-                     archive, env={"X_CONVERT_TEST_CRASH_ON": "cell.x"})
+    binary, env = stand_in_blender(xdir)
+    proc = x_convert(repo_root, "--blender", binary, "--jobs", "2", "--format", "bzip", "--out-dir", out,
+                     "--report", report, archive, env={**env, "STAND_IN_CRASH_ON": "cell.x"})
     assert proc.returncode == 1, proc.stderr
     # Everything but the corrupt file and the one whose worker died was converted.
     assert proc.stdout.splitlines()[-1] == "5 of 7 converted (2 failed)"
@@ -115,8 +126,10 @@ def test_glb_output_keeps_stdout_to_the_result_lines(repo_root, archive, xdir):
 
 def test_timeout_stops_a_hanging_file_and_goes_on(repo_root, archive, xdir):
     report = xdir / "report.json"
-    proc = x_convert(repo_root, "--timeout", "8", "--to", ".x", "--out-dir", xdir / "out", "--report", report,
-                     archive / "assimp", env={"X_CONVERT_TEST_HANG_ON": "test_cube_text.x"})
+    binary, env = stand_in_blender(xdir)
+    proc = x_convert(repo_root, "--blender", binary, "--timeout", "8", "--to", ".x",
+                     "--out-dir", xdir / "out", "--report", report, archive / "assimp",
+                     env={**env, "STAND_IN_HANG_ON": "test_cube_text.x"})
     assert proc.returncode == 1
     assert proc.stdout.splitlines()[-1] == "2 of 3 converted (1 failed)"
     recs = records(report)
@@ -129,14 +142,11 @@ def test_workers_run_in_the_blender_binary_given(repo_root, archive, xdir):
     """--blender PATH starts each worker as ``PATH --background --command x_convert --worker``,
     ignores the start-up lines a binary prints, and does not hand it the checkout's isolated
     user resources (a real Blender finds the installed extension in the user's own)."""
-    log = xdir / "stand_in.log"
-    binary = xdir / "blender"
-    stand_in = Path(__file__).with_name("blender_stand_in.py")
-    binary.write_text(f'#!/bin/sh\nexec "{sys.executable}" "{stand_in}" "$@"\n')
-    binary.chmod(0o755)
+    binary, env = stand_in_blender(xdir)
+    log = Path(env["STAND_IN_LOG"])
     out = xdir / "out"
     proc = x_convert(repo_root, "--blender", binary, "--jobs", "2", "--format", "bin", "--out-dir", out,
-                     archive / "assimp", env={"STAND_IN_LOG": str(log)})
+                     archive / "assimp", env=env)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[-1] == "3 of 3 converted"
     assert (out / "test/models/X/test_cube_text.x").read_bytes()[:16] == b"xof 0303bin 0032"
