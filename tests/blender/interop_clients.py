@@ -10,7 +10,6 @@ No tests live here. The clients are installed by ``bash ../shared/tools/clients/
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -19,8 +18,8 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import needs
 import numpy as np
-import pytest
 
 import xfile_core
 from xfile_core.tree import DataObject
@@ -65,10 +64,7 @@ def require_clients() -> None:
     missing = missing_clients()
     if not missing:
         return
-    why = f"not installed: {', '.join(missing)}; run bash {TOOLS / 'setup.sh'}"
-    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-        pytest.fail(why)
-    pytest.skip(why)
+    needs.require(False, f"{', '.join(missing)}; run bash {TOOLS / 'setup.sh'}")
 
 
 def _run_json(cmd: list[str], out: Path) -> dict:

@@ -3,12 +3,11 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 
 import bpy
+import needs
 import numpy as np
-import pytest
 from test_export_common import cube_object, export, link, mod, rot
 from test_export_skin import deformed_world, rig
 
@@ -211,8 +210,8 @@ def test_a_longer_muted_set_does_not_stretch_what_plays(addon, clean_scene, xdir
     assert first.animations[0].keys[0].times.tolist() == [TPF * f for f in range(1, 50)]
 
 
-@pytest.mark.skipif(shutil.which("assimp") is None, reason="assimp CLI not installed")
 def test_assimp_reads_the_animation(addon, clean_scene, xdir):
+    needs.assimp()
     arm_ob, _ = rig(pose=False)
     fore = arm_ob.pose.bones["Fore"]
     for f, angle in ((1, 0), (10, 90)):

@@ -138,9 +138,10 @@ def test_irrlicht_plays_the_export_as_the_file(addon, clean_scene, corpus_dir, x
     without normalizing, so between keys its motion depends on the frames' axes, which the
     exporter may write turned; D3DX's does not, test_export_corpus_animation checks it)."""
     import interop_clients
+    import needs
 
-    if "Irrlicht (irr_probe)" in interop_clients.missing_clients():
-        pytest.skip("irr_probe is not installed (bash ../shared/tools/clients/setup.sh)")
+    needs.require("Irrlicht (irr_probe)" not in interop_clients.missing_clients(),
+                  "irr_probe (bash ../shared/tools/clients/setup.sh)")
     src = next(p for p in corpus_dir.rglob("*") if p.name == name)
     mod(addon, "importer").import_file(bpy.context, str(src))
     out = xdir / "again.x"

@@ -12,15 +12,18 @@ How Assimp 5.2 counts a `.x` file without post-processing (``-r``):
 from __future__ import annotations
 
 import re
-import shutil
 import subprocess
 
 import bpy
+import needs
 import numpy as np
 import pytest
 from test_export_common import cone_object, cube_object, export, link, mod, principled, set_uvs
 
-pytestmark = pytest.mark.skipif(shutil.which("assimp") is None, reason="assimp CLI not installed")
+
+@pytest.fixture(autouse=True)
+def _needs_assimp():
+    needs.assimp()
 
 
 def assimp_info(path) -> dict[str, str]:
@@ -38,7 +41,7 @@ def _point(text: str) -> np.ndarray:
     return np.array([float(v) for v in text.strip("()").split()])
 
 
-def build_scene():
+def gather_scene():
     cone = cone_object("Cone", segments=7)
     set_uvs(cone.data)
     cone.data.materials.append(principled("Red", (1, 0, 0, 1)))
@@ -56,7 +59,7 @@ def build_scene():
 @pytest.mark.parametrize("float_size", [32, 64])
 @pytest.mark.parametrize("fmt", ["txt", "bin", "bzip", "tzip"])
 def test_assimp_reads_what_we_wrote(addon, clean_scene, xdir, fmt, float_size):
-    build_scene()
+    gather_scene()
     path = xdir / f"scene_{fmt}_{float_size}.x"
     result = export(addon, path, format=fmt, float_size=float_size)
     assert result.warnings == []
@@ -102,7 +105,7 @@ def frame_world(model, target) -> np.ndarray:
 
 
 def test_assimp_reads_a_triangulated_export(addon, clean_scene, xdir):
-    build_scene()
+    gather_scene()
     path = xdir / "tri.x"
     result = export(addon, path, format="bin", triangulate=True)
     info = assimp_info(path)

@@ -8,7 +8,6 @@ import subprocess
 
 import bpy
 import numpy as np
-import pytest
 from test_export_common import cube_object, export, link, mod, rot
 
 
@@ -117,12 +116,10 @@ def test_instance_meshes_references_read_back_as_one_shared_mesh(addon, clean_sc
 
 
 def test_instance_meshes_off_writes_copies_that_assimp_loads(addon, clean_scene, xdir):
-    import shutil
-
+    import needs
     from test_export_assimp import _point, assimp_info
 
-    if shutil.which("assimp") is None:
-        pytest.skip("assimp CLI not installed")
+    needs.assimp()
     shared_mesh_scene()
     refs, copies = xdir / "refs.x", xdir / "copies.x"
     assert any("turn off Instance Meshes" in w for w in export(addon, refs, instance_meshes=True).warnings)

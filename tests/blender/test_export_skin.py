@@ -3,12 +3,11 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 
 import bpy
+import needs
 import numpy as np
-import pytest
 from mathutils import Matrix
 from test_export_common import cube_object, deformed_world, export, link, mod, rot
 
@@ -145,8 +144,8 @@ def test_object_parented_to_a_bone_keeps_its_world(addon, clean_scene, xdir):
     np.testing.assert_allclose(np.array(bpy.data.objects["Hand"].matrix_world), want, atol=1e-5)
 
 
-@pytest.mark.skipif(shutil.which("assimp") is None, reason="assimp CLI not installed")
 def test_assimp_reads_the_bones(addon, clean_scene, xdir):
+    needs.assimp()
     rig()
     path = xdir / "rig.x"
     export(addon, path, format="bzip")

@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import needs
 import numpy as np
 import pytest
 from xsamples import CORPUS, rich_scene
@@ -71,10 +72,10 @@ def assimp_counts(path) -> dict[str, int]:
     return counts
 
 
-@pytest.mark.skipif(ASSIMP is None, reason="assimp-utils is installed by `make setup`")
 @pytest.mark.parametrize("fmt", ["txt", "bin", "tzip", "bzip"])
 @pytest.mark.parametrize("size", [32, 64])
 def test_assimp_reads_what_we_write(tmp_path, fmt, size):
+    needs.assimp()
     path = tmp_path / f"rich_{fmt}{size}.x"
     scene = rich_scene()
     mesh = scene.frames[0].meshes[0]
@@ -89,9 +90,9 @@ def test_assimp_reads_what_we_write(tmp_path, fmt, size):
     assert counts == {"meshes": 2, "faces": 2, "bones": 2, "materials": 2, "animations": 1, "nodes": 3}
 
 
-@pytest.mark.skipif(ASSIMP is None, reason="assimp-utils is installed by `make setup`")
 @pytest.mark.parametrize("fmt", ["txt", "bin", "bzip"])
 def test_assimp_reads_a_converted_corpus_file_with_the_same_counts(tmp_path, fmt):
+    needs.assimp()
     original = assimp_counts(TINY)
     path = tmp_path / f"tiny_{fmt}.x"
     write_file(path, read_file(TINY), fmt, 32)
