@@ -18,14 +18,14 @@ def main(argv: list[str]) -> int:
 
 
 def register() -> None:
-    import bpy
+    import bpy  # noqa: TID251 (registering needs Blender; importing this package does not)
 
     global _handle
     _handle = bpy.utils.register_cli_command("x_convert", main)
 
 
 def unregister() -> None:
-    import bpy
+    import bpy  # noqa: TID251 (registering needs Blender; importing this package does not)
 
     global _handle
     if _handle is not None:

@@ -54,8 +54,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out-dir", metavar="DIR", help="directory for the outputs (created if missing)")
     p.add_argument("--path-mode", choices=PATH_MODES, default="auto", type=str.lower,
                    help="texture paths in written .x files, as the exporter's Path Mode (default auto)")
-    p.add_argument("--copy-images", action="store_true",
-                   help="copy the textures beside written .x files (the same as --path-mode copy)")
     existing = p.add_mutually_exclusive_group()
     existing.add_argument("--overwrite", action="store_true", help="replace outputs that exist")
     existing.add_argument("--skip-existing", action="store_true",
@@ -85,7 +83,6 @@ def build_parser() -> argparse.ArgumentParser:
                            "or frames")
     anim.add_argument("--ticks-per-second", type=float, default=0.0, metavar="N",
                       help="key time units per second with --time-base ticks (D3DX's default: 4800)")
-    anim.add_argument("--key-times-are-frames", action="store_true", help="the same as --time-base frames")
     anim.add_argument("--no-frame-rate", action="store_true",
                       help="keep the scene's frame rate (by default keys on a regular grid set it)")
     anim.add_argument("--sample-every-frame", action="store_true",
@@ -98,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def animation_options(args: argparse.Namespace) -> tuple[dict, dict]:
     """(ImportOptions, ExportOptions) keyword arguments of the animation flags."""
-    mode = "FRAMES" if args.key_times_are_frames else args.time_base.upper()
+    mode = args.time_base.upper()
     if mode == "TICKS" and args.ticks_per_second <= 0:
         mode = "AUTO"
     return ({"time_base": mode, "ticks_per_second": args.ticks_per_second,

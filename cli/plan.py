@@ -143,7 +143,7 @@ def plan(args: argparse.Namespace) -> list[Task | Record]:
         if dst.exists() and not args.overwrite and src.is_file():
             items.append(Record(str(src), str(dst), "skipped", f"{dst} exists (--overwrite replaces it)"))
             continue
-        path_mode = "COPY" if args.copy_images else args.path_mode.upper()
+        path_mode = args.path_mode.upper()
         import_kw, export_kw = animation_options(args)
         planned[k] = len(items)
         items.append(Task(str(src), str(dst), args.format, int(args.float_size), path_mode, args.target,

@@ -46,7 +46,7 @@ def _is_absolute(name: str) -> bool:
 
 class _Rewriter:
     def __init__(self, src: Path, dst: Path, mode: str, policy: WritePolicy) -> None:
-        from ..importer.textures import TextureFinder
+        from ..common.texture_search import TextureFinder
 
         self.finder = TextureFinder(os.path.dirname(os.path.abspath(src)))
         self.out_dir = os.path.dirname(os.path.abspath(dst))
@@ -61,7 +61,7 @@ class _Rewriter:
 
     def name(self, part: str) -> str:
         """What to write for one texture name."""
-        from ..importer.textures import name_variants
+        from ..common.texture_search import name_variants
 
         if self.mode == "STRIP":
             return _slashed(part).rsplit("/", 1)[-1]

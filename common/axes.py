@@ -2,7 +2,7 @@
 """The one place where `.x` coordinates meet Blender's, for both directions.
 
 DirectX is left-handed: a file point is first mirrored in z, then rotated by
-``bpy_extras.io_utils.axis_conversion(axis_forward, axis_up)`` (always a
+:func:`axis_conversion` (Blender's ``bpy_extras.io_utils.axis_conversion``, in numpy: always a
 rotation). With the defaults ``("-Z", "Y")`` a file point (x, y, z) lands at
 Blender (x, z, y). Because the result is a mirror, winding order flips.
 
@@ -14,14 +14,23 @@ from __future__ import annotations
 import numpy as np
 
 _MIRROR_Z = np.diag([1.0, 1.0, -1.0])
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0),
+         "-X": (-1.0, 0.0, 0.0), "-Y": (0.0, -1.0, 0.0), "-Z": (0.0, 0.0, -1.0)}
+
+
+def axis_conversion(forward: str = "Y", up: str = "Z") -> np.ndarray:
+    """The rotation taking ``forward`` to Blender's forward (+Y) and ``up`` to its up (+Z): what
+    ``bpy_extras.io_utils.axis_conversion(from_forward, from_up)`` gives, for the 24 choices
+    of two perpendicular axes (ValueError for others)."""
+    f, u = np.array(_AXES[forward]), np.array(_AXES[up])
+    if f @ u != 0:
+        raise ValueError(f"forward {forward} and up {up} are not perpendicular")
+    return np.array([np.cross(f, u), f, u])
 
 
 def conversion(axis_forward: str = "-Z", axis_up: str = "Y") -> np.ndarray:
     """3x3 matrix taking file coordinates to Blender coordinates (column vectors)."""
-    from bpy_extras.io_utils import axis_conversion
-
-    rot = np.array(axis_conversion(from_forward=axis_forward, from_up=axis_up).to_3x3(), dtype=np.float64)
-    return rot @ _MIRROR_Z
+    return axis_conversion(axis_forward, axis_up) @ _MIRROR_Z
 
 
 def flips_winding(conv: np.ndarray) -> bool:
@@ -29,19 +38,22 @@ def flips_winding(conv: np.ndarray) -> bool:
     return bool(np.linalg.det(conv) < 0)
 
 
-def _embed(conv: np.ndarray) -> np.ndarray:
+def embed(conv: np.ndarray) -> np.ndarray:
+    """``conv`` as the 4x4 ``C`` of :func:`matrix_to_blender` (``C · Mᵀ · C⁻¹``), for callers that
+    fold ``C`` and ``C⁻¹`` into factors of their own."""
     out = np.eye(4)
     out[:3, :3] = conv
     return out
 
 
 def matrix_to_blender(file_matrix: np.ndarray, conv: np.ndarray) -> np.ndarray:
-    """A file (row-vector) transform as a Blender (column-vector) 4x4 in converted space."""
-    c4 = _embed(conv)
-    return c4 @ np.asarray(file_matrix, dtype=np.float64).T @ np.linalg.inv(c4)
+    """File (row-vector) transforms, (4, 4) or (..., 4, 4), as Blender (column-vector) 4x4s in
+    converted space; ``conv`` may hold the global scale."""
+    c4 = embed(conv)
+    return c4 @ np.swapaxes(np.asarray(file_matrix, dtype=np.float64), -1, -2) @ np.linalg.inv(c4)
 
 
 def matrix_from_blender(blender_matrix: np.ndarray, conv: np.ndarray) -> np.ndarray:
     """The inverse of :func:`matrix_to_blender`."""
-    c4 = _embed(conv)
-    return (np.linalg.inv(c4) @ np.asarray(blender_matrix, dtype=np.float64) @ c4).T
+    c4 = embed(conv)
+    return np.swapaxes(np.linalg.inv(c4) @ np.asarray(blender_matrix, dtype=np.float64) @ c4, -1, -2)

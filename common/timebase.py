@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Which unit a file's key times are in, and the frame rate that puts its keys on whole frames.
+"""What key times count, both ways, and the frames Blender can hold. No bpy here.
 
-No bpy here: the animation pass asks :func:`choose_time_base` and :func:`frame_grid`, and
-says in one info line what they chose and why (issue 8).
+Reading: which unit a file's key times are in (:func:`choose_key_unit`), and the frame rate
+that puts its keys on whole frames (:func:`frame_grid`); the animation pass says in one info
+line what they chose and why. Writing: the :class:`TimeBase` of a set, the one its imported
+actions kept or a new one (:func:`export_time_base`). Blender's frame limits, and file values
+fitted into them.
 
 - Auto: AnimTicksPerSecond when the file has it; frame numbers when every key time is an
   integer and the smallest step between keys is 1 (59 of 88 real files: FPS Creator, Dark
@@ -21,13 +24,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import contract
+
 DEFAULT_TICKS_PER_SECOND = 4800  # the DirectX SDK convention when AnimTicksPerSecond is absent
+_WHOLE = 1e-6  # a tick or frame this close to an integer is that integer
 MIN_FPS, MAX_FPS = 1.0, 240.0
 
 
 @dataclass(frozen=True)
-class TimeBase:
-    """``ticks_per_second`` None: key times are frame numbers. ``reason`` is for the info line."""
+class KeyTimeUnit:
+    """What a file's key times count: ``ticks_per_second`` None: frame numbers. ``reason`` is for
+    the info line."""
 
     ticks_per_second: float | None
     reason: str
@@ -62,24 +69,24 @@ def smallest_step(times: list[np.ndarray]) -> float | None:
     return best
 
 
-def choose_time_base(file_tps: int | None, times: list[np.ndarray], mode: str = "AUTO",
-                     value: float = 0.0) -> TimeBase:
-    """The time base for ``mode`` ("AUTO", "TICKS" with ``value``, "FRAMES"), with the reason."""
+def choose_key_unit(file_tps: int | None, times: list[np.ndarray], mode: str = "AUTO",
+                    value: float = 0.0) -> KeyTimeUnit:
+    """The unit of key times for ``mode`` ("AUTO", "TICKS" with ``value``, "FRAMES"), with the reason."""
     if mode == "FRAMES":
-        return TimeBase(None, "chosen in the import options")
+        return KeyTimeUnit(None, "chosen in the import options")
     if mode == "TICKS" and value > 0:
-        return TimeBase(float(value), "chosen in the import options")
+        return KeyTimeUnit(float(value), "chosen in the import options")
     if file_tps is not None:
         if file_tps > 0:
-            return TimeBase(float(file_tps), "the file's AnimTicksPerSecond")
-        return TimeBase(float(DEFAULT_TICKS_PER_SECOND),
+            return KeyTimeUnit(float(file_tps), "the file's AnimTicksPerSecond")
+        return KeyTimeUnit(float(DEFAULT_TICKS_PER_SECOND),
                         f"the file's AnimTicksPerSecond is {file_tps}, so the DirectX default")
     step = smallest_step(times)
     integral = all(np.all(np.asarray(t) == np.round(np.asarray(t, dtype=np.float64))) for t in times)
     if step == 1 and integral:
-        return TimeBase(None, "no AnimTicksPerSecond, and the key times step by 1")
+        return KeyTimeUnit(None, "no AnimTicksPerSecond, and the key times step by 1")
     why = "no AnimTicksPerSecond" + (f", keys {step:g} ticks apart" if step is not None else "")
-    return TimeBase(float(DEFAULT_TICKS_PER_SECOND), why + ": the DirectX default")
+    return KeyTimeUnit(float(DEFAULT_TICKS_PER_SECOND), why + ": the DirectX default")
 
 
 def frame_grid(times: list[np.ndarray], ticks_per_second: float) -> tuple[float, str] | None:
@@ -128,3 +135,86 @@ def scene_rate(fps: float) -> tuple[int, float]:
     if abs(whole - fps) < 1e-9:
         return whole, 1.0
     return whole, whole / fps
+
+
+# -- writing ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TimeBase:
+    """Ticks per Blender frame, and the AnimTicksPerSecond to write (None: leave it out)."""
+
+    ticks_per_frame: float
+    file_tps: int | None
+
+
+def stored_time_base(act, fps: float) -> TimeBase | None:
+    """The time base an imported action keeps in its custom properties (``act`` is the action,
+    or any mapping of them); None for an action made in Blender."""
+    if act is None or contract.TICKS_PER_FRAME not in act:
+        return None
+    tpf = float(act[contract.TICKS_PER_FRAME])
+    tps = float(act.get(contract.TICKS_PER_SECOND, 0.0))
+    file_tps = int(act.get(contract.FILE_TICKS_PER_SECOND, -1))
+    if tps > 0 and file_tps < 0:
+        # Ticks read at the 4800 default stay without AnimTicksPerSecond; another rate needs it.
+        file_tps = None if tps == DEFAULT_TICKS_PER_SECOND else round(tps)
+    return TimeBase(tpf, None if file_tps is None or file_tps < 0 else file_tps)
+
+
+def is_whole(x: np.ndarray) -> bool:
+    """Whether every value of ``x`` is an integer (within rounding)."""
+    return bool(np.all(np.abs(x - np.round(x)) <= _WHOLE * np.maximum(1.0, np.abs(x))))
+
+
+def new_time_base(frames: np.ndarray, fps: float) -> TimeBase:
+    """4800 ticks per second, or the first finer rate at which every key is a whole tick."""
+    for mult in range(1, 65):
+        tps = DEFAULT_TICKS_PER_SECOND * mult
+        if is_whole(frames * (tps / fps)):
+            return TimeBase(tps / fps, tps)
+    return TimeBase(DEFAULT_TICKS_PER_SECOND / fps, DEFAULT_TICKS_PER_SECOND)
+
+
+def export_time_base(actions: list, frames: np.ndarray, fps: float, mode: str = "AUTO") -> TimeBase:
+    """The set's base: its imported actions' when every key is a whole tick in it, else a new one;
+    with ``mode`` "FRAMES" frame numbers (AnimTicksPerSecond = fps) where every key is on a frame."""
+    if mode == "FRAMES" and is_whole(frames) and abs(fps - round(fps)) < 1e-9:
+        return TimeBase(1.0, round(fps))
+    for act in actions:
+        base = stored_time_base(act, fps)
+        if base is not None and is_whole(frames * base.ticks_per_frame):
+            return base
+    return new_time_base(frames, fps)
+
+
+# -- Blender's frame limits --------------------------------------------------------------------
+# Blender's scene frame range runs from 0 to MAXFRAME, an action's from -MAXFRAME to MAXFRAME;
+# setting a property beyond them is clamped silently, and beyond a C int it raises. A legal .x
+# or .fpe value can be far larger (DWORD key times, ``anim0 = 0,99999999999``): the importer
+# clamps with these functions, once, and says so. The exporter compares an entity's clip ranges
+# with :func:`clip_range` of the originals, so a clamped clip is not taken for one the user moved.
+
+MAX_FRAME = 1048574  # Blender's MAXFRAME (DNA_scene_types.h)
+
+
+def clamp(frame: float, low: float = -MAX_FRAME, high: float = MAX_FRAME) -> float:
+    """``frame`` within [low, high] (NaN gives ``low``)."""
+    if not frame >= low:
+        return low
+    return min(frame, high)
+
+
+def scene_range(start: float, end: float) -> tuple[int, int]:
+    """The scene's (frame_start, frame_end) covering ``start``..``end``, at least one frame long."""
+    first = int(clamp(math.floor(start) if math.isfinite(start) else 0, 0, MAX_FRAME - 1))
+    last = int(clamp(math.ceil(end) if math.isfinite(end) else first + 1, first + 1, MAX_FRAME))
+    return first, last
+
+
+def clip_range(start: int, end: int) -> tuple[int, int]:
+    """An entity clip ``start,end`` as an NLA strip can play it: at least one frame long (a
+    reversed or empty range becomes ``start,start+1``) and within Blender's frame limits."""
+    first = int(clamp(start, -MAX_FRAME, MAX_FRAME - 1))
+    last = int(clamp(max(end, first + 1), first + 1, MAX_FRAME))
+    return first, last

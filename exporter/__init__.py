@@ -14,11 +14,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
+from ..common.reports import Lines
 from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
+from ..xfile_core.header import FORMATS
 from .options import ExportOptions
-
-FORMATS = ("txt", "bin", "tzip", "bzip")
 
 
 @dataclass
@@ -36,8 +36,8 @@ class ExportResult:
     materials: int = 0
 
 
-class _Warnings(list):
-    """A list that keeps each distinct message once, in first-seen order.
+class _Warnings(Lines):
+    """Warnings, each once, in first-seen order.
 
     Changed names are collected in ``renames`` and become one line at :meth:`finish`
     (five cubes named ``Cube.000``.. would otherwise give nine warnings).
@@ -45,14 +45,8 @@ class _Warnings(list):
 
     def __init__(self) -> None:
         super().__init__()
-        self._seen: set[str] = set()
         self.renames: list[tuple[str, str, str, str]] = []
         self._summed = 0
-
-    def __call__(self, msg: str) -> None:
-        if msg not in self._seen:
-            self._seen.add(msg)
-            self.append(msg)
 
     def renamed(self, kind: str, name: str, out: str, why: str) -> None:
         self.renames.append((kind, name, out, why))
@@ -88,7 +82,8 @@ def check_target(filepath: str, options: ExportOptions) -> str:
     return path
 
 
-def build_scene(context, filepath: str, options: ExportOptions, warn=None, policy: WritePolicy | None = None):
+def gather_scene(context, filepath: str, options: ExportOptions, warn=None,
+                 policy: WritePolicy | None = None):
     """The model Scene of what ``options`` pick in ``context``, and the SceneBuild that made it.
 
     ``policy``: which files copied images may replace (write_policy; by default none but
@@ -105,7 +100,7 @@ def build_scene(context, filepath: str, options: ExportOptions, warn=None, polic
         wm.progress_begin(0, max(len(objects), 1))
         build.progress = wm.progress_update
     try:
-        model = scene_mod.build_frames(build, objects)
+        model = scene_mod.gather_frames(build, objects)
     finally:
         if wm is not None:
             wm.progress_end()
@@ -128,7 +123,7 @@ def export_file(context, filepath: str, options: ExportOptions,
     path = check_target(filepath, options)
     warn = _Warnings()
     policy = (policy or WritePolicy()).reserving([path, clips.sidecar_path(path)])
-    model, build = build_scene(context, path, options, warn, policy)
+    model, build = gather_scene(context, path, options, warn, policy)
     if not model.frames:
         warn("nothing to export: no objects match the options; the file holds no frames")
     # Images first: a texture that is the file's own target (``c.x``) is copied before it is replaced.

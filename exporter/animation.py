@@ -45,8 +45,8 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from ..blender import compat
-from ..common import anim_math
+from ..blender import compat, keyframes
+from ..common import anim_math, contract, timebase
 from ..common.contract import target_key
 from ..xfile_core.model import (
     KEY_MATRIX,
@@ -63,15 +63,6 @@ from ..xfile_core.model import (
 from .fcurve_pose import FCurvePoser, playing_fcurves
 from .hierarchy import FramePoser, constraint_drivers, is_bone
 from .names import NameTable, unnumbered
-
-NEW_TICKS_PER_SECOND = 4800  # D3DX's default, written with AnimTicksPerSecond for new actions
-# Action custom properties the importer writes (importer/animation.py keeps the same names).
-PROP_SET, PROP_TICKS_PER_FRAME, PROP_TICKS_PER_SECOND = "x_set", "x_ticks_per_frame", "x_ticks_per_second"
-PROP_FILE_TPS, PROP_KEYS, PROP_OPTIONS = "x_anim_ticks_per_second", "x_keys", "x_animation_options"
-PROP_SET_INDEX = "x_set_index"
-_GENERATED = 5  # Keyframe.type enum value of keys the importer added
-_LINEAR, _BEZIER, _ELASTIC = 1, 2, 7  # Keyframe.interpolation enum values
-_WHOLE = 1e-6  # a tick or frame this close to an integer is that integer
 
 
 def _is_animated(ob: bpy.types.Object) -> bool:
@@ -276,8 +267,8 @@ def fcurve_key_frames(fcs: list) -> np.ndarray:
         kp.foreach_get("type", kinds)
         interp = np.empty(n, dtype=np.int32)
         kp.foreach_get("interpolation", interp)
-        out.append(frames[kinds != _GENERATED])
-        for i in np.flatnonzero((interp[:-1] != _LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
+        out.append(frames[kinds != keyframes.GENERATED])
+        for i in np.flatnonzero((interp[:-1] != keyframes.LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
             a, b = frames[i], frames[i + 1]
             inside = np.arange(math.floor(a) + 1, math.ceil(b))
             out.append(inside[(inside > a) & (inside < b)].astype(np.float64))
@@ -293,9 +284,9 @@ def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
     left = np.empty(2 * n, dtype=np.float32)
     kp.foreach_get("handle_right", right)
     kp.foreach_get("handle_left", left)
-    same = (values[:-1] == values[1:]) & (interp[:-1] != _ELASTIC)
+    same = (values[:-1] == values[1:]) & (interp[:-1] != keyframes.ELASTIC)
     level = (right[1::2][:-1] == values[:-1]) & (left[1::2][1:] == values[1:])
-    return same & ((interp[:-1] != _BEZIER) | level)
+    return same & ((interp[:-1] != keyframes.BEZIER) | level)
 
 
 def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> dict:
@@ -330,58 +321,12 @@ def _has_constraints(ob: bpy.types.Object) -> bool:
 # --- time base ----------------------------------------------------------------------------
 
 
-@dataclass
-class TimeBase:
-    """Ticks per Blender frame, and the AnimTicksPerSecond to write (None: leave it out)."""
-
-    ticks_per_frame: float
-    file_tps: int | None
-
-
-def action_time_base(act: bpy.types.Action | None, fps: float) -> TimeBase | None:
-    """The time base an imported action keeps (None for an action made in Blender)."""
-    if act is None or PROP_TICKS_PER_FRAME not in act:
-        return None
-    tpf = float(act[PROP_TICKS_PER_FRAME])
-    tps = float(act.get(PROP_TICKS_PER_SECOND, 0.0))
-    file_tps = int(act.get(PROP_FILE_TPS, -1))
-    if tps > 0 and file_tps < 0:
-        # Ticks read at the 4800 default stay without AnimTicksPerSecond; another rate needs it.
-        file_tps = None if tps == NEW_TICKS_PER_SECOND else round(tps)
-    return TimeBase(tpf, None if file_tps is None or file_tps < 0 else file_tps)
-
-
-def _whole(x: np.ndarray) -> bool:
-    return bool(np.all(np.abs(x - np.round(x)) <= _WHOLE * np.maximum(1.0, np.abs(x))))
-
-
-def new_time_base(frames: np.ndarray, fps: float) -> TimeBase:
-    """4800 ticks per second, or the first finer rate at which every key is a whole tick."""
-    for mult in range(1, 65):
-        tps = NEW_TICKS_PER_SECOND * mult
-        if _whole(frames * (tps / fps)):
-            return TimeBase(tps / fps, tps)
-    return TimeBase(NEW_TICKS_PER_SECOND / fps, NEW_TICKS_PER_SECOND)
-
-
-def choose_time_base(actions: list, frames: np.ndarray, fps: float, mode: str = "AUTO") -> TimeBase:
-    """The set's base: its imported actions' when every key is a whole tick in it, else a new one;
-    with ``mode`` "FRAMES" frame numbers (AnimTicksPerSecond = fps) where every key is on a frame."""
-    if mode == "FRAMES" and _whole(frames) and abs(fps - round(fps)) < 1e-9:
-        return TimeBase(1.0, round(fps))
-    for act in actions:
-        base = action_time_base(act, fps)
-        if base is not None and _whole(frames * base.ticks_per_frame):
-            return base
-    return new_time_base(frames, fps)
-
-
 def in_file_order(plans: list[SetPlan], obs: list) -> list[SetPlan]:
     """The sets in the order of the file they came from, when each is one of its sets (an
     action the importer made, with its place); else as planned (what plays first)."""
     places = []
     for plan in plans:
-        found = {a.get(PROP_SET_INDEX) for a in _plan_actions(plan, obs)}
+        found = {a.get(contract.SET_INDEX) for a in _plan_actions(plan, obs)}
         if len(found) != 1 or not isinstance(next(iter(found)), int):
             return plans
         places.append(next(iter(found)))
@@ -415,7 +360,7 @@ def _kept_names(k, written: str, ob: bpy.types.Object) -> list[str]:
     if is_bone(k):
         names.append(str(k[2]))
     else:
-        kept = ob.get("x_name")
+        kept = ob.get(contract.NAME)
         if isinstance(kept, str) and kept:
             names.append(kept)
         names += [ob.name, unnumbered(ob.name)]
@@ -450,7 +395,7 @@ def _animation(target: str, ticks: np.ndarray, m: np.ndarray, kinds: str | None,
     return anim
 
 
-def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
+def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                   corrections: dict[object, np.ndarray]) -> None:
     """Sample what plays, and every stashed action, into ``model.animation_sets``."""
 
@@ -498,15 +443,16 @@ def add_animation(build, model: Scene, tree, frames: dict[object, Frame],
             if one_timeline:
                 # Frame numbers, this set starting one frame after the previous one ends (the
                 # first keeps its own frames, from 0 at the earliest).
-                base = TimeBase(1.0, round(fps))
+                base = timebase.TimeBase(1.0, round(fps))
                 offset = max(-sampled[0], 0.0) if next_start is None else next_start - sampled[0]
                 next_start = sampled[-1] + offset + 1
             else:
-                base = choose_time_base(actions, sampled, fps, getattr(build.options, "time_base", "AUTO"))
+                mode = getattr(build.options, "time_base", "AUTO")
+                base = timebase.export_time_base(actions, sampled, fps, mode)
             file_tps.append(base.file_tps)
-            kinds = _prop_dict(actions, PROP_KEYS)
-            options = _prop_dict(actions, PROP_OPTIONS)
-            stored = next((a[PROP_SET] for a in actions if a.get(PROP_SET)), None)
+            kinds = _prop_dict(actions, contract.KEYS)
+            options = _prop_dict(actions, contract.ANIMATION_OPTIONS)
+            stored = next((a[contract.SET] for a in actions if a.get(contract.SET)), None)
             name = stored or plan.name
             aset = AnimationSet(name=names.name_for(name, name))
             aset.extras, kept = build.custom.animation_objects(actions)
@@ -542,7 +488,7 @@ def _on_one_timeline(wanted: dict, span: tuple[int, int], name: str, between: li
     every = np.arange(span[0], span[1] + 1, dtype=np.float64)
     out = {}
     for k, frames in wanted.items():
-        if len(frames) and not _whole(frames):
+        if len(frames) and not timebase.is_whole(frames):
             frames = every
             if name not in between:
                 between.append(name)

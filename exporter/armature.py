@@ -111,7 +111,7 @@ def strongest_weights(v: np.ndarray, w: np.ndarray, limit: int) -> np.ndarray:
     return keep
 
 
-def add_skin(mesh: Mesh, ob: bpy.types.Object, me: bpy.types.Mesh, rigs: list[Rig],
+def gather_skin(mesh: Mesh, ob: bpy.types.Object, me: bpy.types.Mesh, rigs: list[Rig],
              obj_world: np.ndarray, file_matrix: Callable[[np.ndarray], np.ndarray],
              warn: Callable[[str], None], max_weights: int = 0) -> None:
     """Give ``mesh`` (already built from ``me``) its SkinWeights and XSkinMeshHeader: one per

@@ -14,19 +14,9 @@ from collections.abc import Callable
 
 import bpy
 
-from ..importer.custom_data import (  # the custom properties the importer writes
-    ANIMATION_DATA,
-    DATA,
-    ENCODING,
-    LEADING,
-    MATERIALS,
-    PATCH,
-    PATCH_CHECK,
-    RAW_NAME,
-    TEMPLATES,
-    patch_check,
-    read_text_form,
-)
+from ..blender.fingerprints import mesh_fingerprint
+from ..common import contract
+from ..common.kept_text import read_text_form
 from ..xfile_core import strings
 from ..xfile_core.decode import decode_document
 from ..xfile_core.errors import XFileError
@@ -41,7 +31,7 @@ def export_encoding(context, requested: str) -> str:
     if requested != "auto":
         return requested
     scene = getattr(context, "scene", None)
-    kept = scene.get(ENCODING) if scene is not None else None
+    kept = scene.get(contract.ENCODING) if scene is not None else None
     try:
         return strings.normalize(kept) if isinstance(kept, str) and kept else "utf-8"
     except XFileError:
@@ -51,7 +41,7 @@ def export_encoding(context, requested: str) -> str:
 def unused_materials(context) -> list[bpy.types.Material]:
     """The imported files' top-level materials that no mesh used (``x_materials`` on the scene)."""
     scene = getattr(context, "scene", None)
-    kept = scene.get(MATERIALS) if scene is not None else None
+    kept = scene.get(contract.MATERIALS) if scene is not None else None
     try:
         return [m for m in kept or () if isinstance(m, bpy.types.Material)]
     except TypeError:  # a user put something else there
@@ -60,7 +50,7 @@ def unused_materials(context) -> list[bpy.types.Material]:
 
 def file_name(id_block, name: str) -> str:
     """``name`` with the bytes the file had for it, when the importer kept them and it is unchanged."""
-    raw_hex = id_block.get(RAW_NAME) if id_block is not None else None
+    raw_hex = id_block.get(contract.RAW_NAME) if id_block is not None else None
     if not isinstance(raw_hex, str):
         return name
     try:
@@ -86,7 +76,7 @@ class CustomData:
         self.context = context
         scene = getattr(context, "scene", None)
         if scene is not None:
-            self._parse(scene.get(TEMPLATES), "the scene's x_templates")
+            self._parse(scene.get(contract.TEMPLATES), "the scene's x_templates")
 
     def _parse(self, text, label: str):
         try:
@@ -112,7 +102,7 @@ class CustomData:
         """The data objects kept in ``holder``'s ``x_data`` (an ID, a bone, or None)."""
         if holder is None:
             return []
-        return self.objects_in(holder.get(DATA), f"{DATA} of {label}")
+        return self.objects_in(holder.get(contract.DATA), f"{contract.DATA} of {label}")
 
     def objects_in(self, text, label: str) -> list[DataObject]:
         """The data objects of one kept ``.x`` text (none when ``text`` is not a string)."""
@@ -122,33 +112,33 @@ class CustomData:
     def animation_objects(self, actions: list) -> tuple[list[DataObject], dict[str, list[DataObject]]]:
         """What the importer kept of an AnimationSet on its actions: the set's own custom
         objects, and each Animation's by the frame it animates."""
-        own = next((a for a in actions if isinstance(a.get(DATA), str)), None)
+        own = next((a for a in actions if isinstance(a.get(contract.DATA), str)), None)
         set_objects = self.objects(own, f"action '{own.name}'") if own is not None else []
         per_target: dict[str, list[DataObject]] = {}
         for act in actions:
-            kept = act.get(ANIMATION_DATA)
+            kept = act.get(contract.ANIMATION_DATA)
             if not hasattr(kept, "items"):
                 continue
             for target, text in kept.items():
                 if target not in per_target:
                     per_target[target] = self.objects_in(
-                        text, f"{ANIMATION_DATA}[{target!r}] of action '{act.name}'")
+                        text, f"{contract.ANIMATION_DATA}[{target!r}] of action '{act.name}'")
         return set_objects, per_target
 
     def patch(self, ob: bpy.types.Object) -> PatchMesh | None:
         """The PatchMesh an object's mesh was tessellated from, while its vertices are unedited."""
         me = ob.data if ob.type == "MESH" else None
-        text = me.get(PATCH) if me is not None else None
+        text = me.get(contract.PATCH) if me is not None else None
         if not isinstance(text, str):
             return None
-        if me.get(PATCH_CHECK) != patch_check(me):
+        if me.get(contract.PATCH_CHECK) != mesh_fingerprint(me):
             self.warn(f"mesh '{me.name}' was a PatchMesh and has been edited: written as a mesh")
             return None
-        doc = self._parse(text, f"mesh '{me.name}' {PATCH}")
+        doc = self._parse(text, f"mesh '{me.name}' {contract.PATCH}")
         try:
             patches = decode_document(doc).patch_meshes if doc is not None else []
         except XFileError as exc:
-            self.warn(f"mesh '{me.name}': {PATCH} does not hold a readable PatchMesh ({exc}); "
+            self.warn(f"mesh '{me.name}': {contract.PATCH} does not hold a readable PatchMesh ({exc}); "
                       "written as a mesh")
             return None
         return patches[0] if len(patches) == 1 else None
@@ -157,7 +147,7 @@ class CustomData:
         """Top-level objects and every gathered template declaration into the model."""
         bscene = getattr(self.context, "scene", None)
         top = self.objects(bscene, "the scene")
-        leading = bscene.get(LEADING, 0) if top else 0
+        leading = bscene.get(contract.DATA_LEADING, 0) if top else 0
         scene.leading_extras = min(leading, len(top)) if isinstance(leading, int) else 0
         scene.extras.extend(top)
         known = {t.name.lower() for t in scene.templates}

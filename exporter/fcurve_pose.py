@@ -19,7 +19,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from ..blender import compat
+from ..blender import compat, keyframes
 from ..common import anim_math
 from .hierarchy import is_bone, solve
 
@@ -53,9 +53,6 @@ def playing_fcurves(ob: bpy.types.ID) -> dict | None:
     return out
 
 
-_LINEAR = 1  # Keyframe.interpolation enum value
-
-
 def _linear_values(fc: bpy.types.FCurve, frames: np.ndarray) -> np.ndarray | None:
     """``fc.evaluate`` at ``frames`` in one numpy call, for a plain linear F-curve (linear keys,
     constant extrapolation, no modifiers: what the importer makes); None for any other."""
@@ -65,7 +62,7 @@ def _linear_values(fc: bpy.types.FCurve, frames: np.ndarray) -> np.ndarray | Non
         return None
     interp = np.empty(n, dtype=np.int32)
     kp.foreach_get("interpolation", interp)
-    if n > 1 and (interp[:-1] != _LINEAR).any():
+    if n > 1 and (interp[:-1] != keyframes.LINEAR).any():
         return None
     co = np.empty(2 * n, dtype=np.float32)
     kp.foreach_get("co", co)

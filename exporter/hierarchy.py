@@ -19,6 +19,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
+from ..common import contract
 from . import armature
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -137,7 +138,7 @@ class FrameTree:
         if ob.type not in GEOMETRY_TYPES or p is None or p.as_pointer() not in self.obs \
                 or not self.transparent(p):
             return None
-        name = ob.get("x_name", ob.name)
+        name = ob.get(contract.NAME, ob.name)
         if name not in p.data.bones or self.bone_frame(p, name) != name:
             return None
         return armature.bone_key(p, name)

@@ -41,7 +41,7 @@ import bpy
 import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from ..common import image_files, materials_math
+from ..common import contract, image_files, materials_math
 from ..common.write_policy import REPLACE, SAME, TAKEN, WritePolicy, free_name, same_bytes, same_file
 from ..xfile_core.model import EffectInstance, EffectParam, Material
 from .names import NameTable, full_name
@@ -111,12 +111,12 @@ class MaterialTable:
         out.emissive_color = np.array(list(w.emission_color)[:3], dtype=np.float64) * w.emission_strength
         tex = w.base_color_texture
         image = tex.image if tex is not None and tex.node_image is not None else None
-        kept_color, kept_sphere = _split_kept(mat.get("x_texture_filename"))
+        kept_color, kept_sphere = _split_kept(mat.get(contract.TEXTURE_FILENAME))
         color = None
         if image is not None and not _from_effect(mat, out.effect, image):
             color = self._texture_name(mat, image, kept_color)
         # An MMD sphere map (the importer's unconnected node) goes back after a '*'.
-        node = mat.node_tree.nodes.get(SPHERE_NODE)
+        node = mat.node_tree.nodes.get(contract.SPHERE_NODE)
         sphere = None
         if node is not None and getattr(node, "image", None) is not None:
             sphere = self._texture_name(mat, node.image, kept_sphere)
@@ -198,7 +198,6 @@ class MaterialTable:
         return rel.replace("\\", "/")
 
 
-SPHERE_NODE = "x_sphere_map"  # the importer's node name (importer/materials.py)
 _SPHERE_EXTENSIONS = (".sph", ".spa")
 
 
@@ -220,7 +219,7 @@ def _split_kept(raw) -> tuple[str | None, str | None]:
 def file_alpha(mat: bpy.types.Material, alpha: float) -> float:
     """The faceColor alpha to write: the file's own (``x_alpha``) while the material still has
     the opaque 1.0 the importer gave it, else the material's."""
-    kept = mat.get("x_alpha")
+    kept = mat.get(contract.ALPHA)
     if isinstance(kept, (int, float)) and alpha == 1.0:
         return float(kept)
     return float(alpha)
@@ -228,10 +227,10 @@ def file_alpha(mat: bpy.types.Material, alpha: float) -> float:
 
 def effect_instance(mat: bpy.types.Material) -> EffectInstance | None:
     """The EffectInstance the importer kept in ``x_effect`` / ``x_effect_params``, or None."""
-    filename = mat.get("x_effect")
+    filename = mat.get(contract.EFFECT)
     if not isinstance(filename, str):
         return None
-    params = mat.get("x_effect_params")
+    params = mat.get(contract.EFFECT_PARAMS)
     out = EffectInstance(filename=filename)
     if not hasattr(params, "items"):
         return out
@@ -250,7 +249,7 @@ def effect_instance(mat: bpy.types.Material) -> EffectInstance | None:
 def _from_effect(mat: bpy.types.Material, effect: EffectInstance | None, image: bpy.types.Image) -> bool:
     """True when ``image`` is the texture the importer took from the effect's ``Texture…@Name``
     parameter (the file had no TextureFilename): writing it again would add one."""
-    if effect is None or isinstance(mat.get("x_texture_filename"), str):
+    if effect is None or isinstance(mat.get(contract.TEXTURE_FILENAME), str):
         return False
     name = next((p.value for p in effect.params if p.kind == "string" and p.name.lower().startswith("texture")
                  and p.name.lower().endswith("@name") and p.value), None)

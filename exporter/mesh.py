@@ -6,7 +6,7 @@ Two steps, so the splitting can be reasoned about without bpy:
 1. :func:`read_arrays` pulls flat arrays out of a ``bpy.types.Mesh`` with
    ``foreach_get`` (generic attributes where they exist: they are 10-30x faster than
    ``uv_layers[i].data`` or ``loops``).
-2. :func:`build_mesh` turns them into a file mesh. `.x` keeps one normal, UV and colour
+2. :func:`gather_mesh` turns them into a file mesh. `.x` keeps one normal, UV and colour
    per vertex, so a vertex is split only where its corners disagree. Every corner's
    normal (within 1e-5), UVs and corner colour (bit for bit) are compared with those of
    one representative corner of its vertex; only the corners that differ go through
@@ -294,7 +294,7 @@ def split_vertices(a: CornerArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]
             np.concatenate([rep, extra_src.astype(itype)]))
 
 
-def build_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Mesh:
+def gather_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> Mesh:
     """The file mesh of ``a``: ``points`` is the 3x3 Blender->file matrix for positions
     (a uniform scale times a rotation or mirror); ``flip`` reverses the winding."""
     corner_fv, origin, source = split_vertices(a)

@@ -17,6 +17,7 @@ import unicodedata
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..common import contract
 from ..xfile_core.errors import XFileError
 from ..xfile_core.strings import XString, label, raw_bytes, reads_as_name
 from .custom_data import file_name
@@ -127,7 +128,7 @@ def full_name(id_block) -> str:
     file, which Blender cut at 63 bytes) while the datablock still has the cut name, else its
     name (the user renamed it since)."""
     name = id_block.name
-    kept = id_block.get("x_name")
+    kept = id_block.get(contract.NAME)
     if not isinstance(kept, str) or not kept:
         return file_name(id_block, name)
     # Blender may also have numbered the cut name (".001") to keep it unique.

@@ -25,7 +25,6 @@ class ExportOptions:
     export_uvs: bool = True
     export_colors: bool = True
     export_materials: bool = True
-    copy_images: bool = False  # the same as path_mode "COPY" (kept for scripts that set it)
     # Texture paths: "AUTO", "ABSOLUTE", "RELATIVE", "MATCH", "STRIP" or "COPY" (bpy_extras' path_reference).
     path_mode: str = "AUTO"
     use_active_collection: bool = False  # only the active collection (and its children)

@@ -92,8 +92,8 @@ class SceneBuild:
         self.name_rule = name_rule(self.options.target, self.options.format)
         self.frame_names = NameTable("object", self.warn, self.encoding, self.name_rule)
         self.mesh_names = NameTable("mesh", self.warn, self.encoding, self.name_rule)
-        copy = self.options.copy_images or self.options.path_mode == "COPY"
-        self.materials = MaterialTable(self.x_dir, copy, self.warn, path_mode=self.options.path_mode,
+        self.materials = MaterialTable(self.x_dir, self.options.path_mode == "COPY", self.warn,
+                                       path_mode=self.options.path_mode,
                                        policy=self.policy)
         self.materials.names.encoding = self.encoding
         self.materials.names.rule = self.name_rule
@@ -184,7 +184,7 @@ def _has_evaluated_geometry(ob: bpy.types.Object) -> bool:
     return keys is not None and len(keys.key_blocks) > 1
 
 
-def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
+def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     """The model Scene of ``objects`` (originals; their evaluated state is read)."""
     for ob in objects:
         if ob.mode == "EDIT":
@@ -204,7 +204,7 @@ def build_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     if build.options.export_animation:
         from . import animation
 
-        animation.add_animation(build, scene, tree, frames, corrections)
+        animation.gather_animation(build, scene, tree, frames, corrections)
     build.custom.finish(scene)
     return scene
 
@@ -238,7 +238,7 @@ def _build_tree(build: SceneBuild, objects: list[bpy.types.Object], dg) -> tuple
         # parent_world is the parent frame's file-space world: the frame's own is Local · ParentWorld,
         # exactly what the importer computes from the written matrices.
         mirrored = bool(np.linalg.det((frame.matrix @ parent_world)[:3, :3]) < 0)
-        mesh = object_mesh(build, ob, ob.evaluated_get(dg), dg, skin, mirrored)
+        mesh = gather_object_mesh(build, ob, ob.evaluated_get(dg), dg, skin, mirrored)
         if mesh is not None:
             frame.meshes.append(mesh)
 
@@ -284,7 +284,7 @@ def _slot_materials(ob: bpy.types.Object) -> tuple:
     return tuple(slot.material for slot in ob.material_slots)
 
 
-def object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Object, dg,
+def gather_object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.types.Object, dg,
                 skin: tuple | None = None, mirrored: bool = False) -> Mesh | None:
     """The model Mesh an object shows (shared between objects where it can be), or None.
 
@@ -361,7 +361,7 @@ def _copy(build: SceneBuild, mesh: Mesh, key: object) -> Mesh:
 
 def _skin(build: SceneBuild, mesh: Mesh, ob, me, skin: tuple) -> None:
     world, rigs = skin
-    armature.add_skin(mesh, ob, me, rigs, world, build.file_matrix, build.warn,
+    armature.gather_skin(mesh, ob, me, rigs, world, build.file_matrix, build.warn,
                       build.options.max_bone_weights)
 
 
@@ -385,7 +385,7 @@ def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slot
             build.note("clipped", ob_name, outside)
     # The datablock's other mirroring gets its own mesh: renamed quietly, like copies.
     twin = isinstance(key, tuple) and (*key[:-1], not mirrored) in build.shared
-    mesh = mesh_mod.build_mesh(arrays, build.mesh_names.name_for(key, name, quiet=twin), build.points,
+    mesh = mesh_mod.gather_mesh(arrays, build.mesh_names.name_for(key, name, quiet=twin), build.points,
                                build.flip != mirrored)
     if slots:
         mats = [build.materials.get(m) for m in slots]

@@ -29,7 +29,8 @@ import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from ..blender import compat
-from ..common.frame_limits import MAX_FRAME, clip_range
+from ..common import contract, texture_search
+from ..common.timebase import MAX_FRAME, clip_range
 from ..importer import textures
 from ..importer.build import ImportBuild
 from ..importer.options import ImportOptions
@@ -51,7 +52,7 @@ def import_fpe(context, filepath: str, options: ImportOptions | None = None, pro
 
     XFileError when the entity names no model or its model is not found (or is a bad file).
     """
-    from ..importer import _remove_new, _snapshot, import_file
+    from ..importer.run import import_file, remove_new, snapshot
 
     options = options or ImportOptions()
     filepath = os.path.abspath(os.fspath(filepath))
@@ -61,8 +62,8 @@ def import_fpe(context, filepath: str, options: ImportOptions | None = None, pro
         raise XFileError("the entity names no model (a line 'model = NAME.X' is expected)", source=filepath)
     found = find_model(filepath, model)
     # FPS Creator writes key times as frame numbers, and the clip ranges count those frames.
-    options = dataclasses.replace(options, key_times_are_frames=True)
-    before = _snapshot()
+    options = dataclasses.replace(options, time_base="FRAMES")
+    before = snapshot()
     result = import_file(context, found, options, progress=progress)
     build = ImportBuild(context=context, scene=Scene(), options=options, filepath=filepath)
     try:
@@ -80,7 +81,7 @@ def import_fpe(context, filepath: str, options: ImportOptions | None = None, pro
                    + (f", maps: {', '.join(maps)}" if maps else "")
                    + (f", {clips} clip ranges as NLA strips" if clips else ""))
     except BaseException:
-        _remove_new(build, before)  # the entity comes in whole or not at all
+        remove_new(build, before)  # the entity comes in whole or not at all
         raise
     for w in build.warnings:
         if w not in result.warnings:
@@ -95,11 +96,11 @@ def find_model(fpe_path: str, model: str) -> str:
     GameGuru entities may name the ``.dbo`` it converted the model into; the ``.x`` of the
     same name beside it is the model then (this add-on cannot read ``.dbo``).
     """
-    finder = textures.TextureFinder(os.path.dirname(fpe_path))
+    finder = texture_search.TextureFinder(os.path.dirname(fpe_path))
     stem, ext = os.path.splitext(model)
     names = [model] if ext.lower() == ".x" else [stem + ".x", model]
     for name in names:
-        found = finder.find(name, textures.name_variants(name), substitute=False)
+        found = finder.find(name, texture_search.name_variants(name), substitute=False)
         if found is not None and found.path.lower().endswith(".x"):
             return found.path
     if ext.lower() == ".dbo":
@@ -114,13 +115,13 @@ def _roots(objects: list[bpy.types.Object]) -> list[bpy.types.Object]:
     return [ob for ob in objects if ob.parent is None or ob.parent.as_pointer() not in ids]
 
 
-def _texture_finder(build: ImportBuild, ent: Entity, model_dir: str) -> textures.TextureFinder:
+def _texture_finder(build: ImportBuild, ent: Entity, model_dir: str) -> texture_search.TextureFinder:
     """Textures an entity names are looked up beside it, then beside its model."""
     from ..importer.materials import split_folders
 
     here = os.path.dirname(ent.path)
     extra = (model_dir,) if os.path.normcase(model_dir) != os.path.normcase(here) else ()
-    return textures.TextureFinder(here, extra + split_folders(build.options.texture_folders))
+    return texture_search.TextureFinder(here, extra + split_folders(build.options.texture_folders))
 
 
 def _materials(objects: list[bpy.types.Object]) -> list[bpy.types.Material]:
@@ -139,23 +140,23 @@ def _materials(objects: list[bpy.types.Object]) -> list[bpy.types.Material]:
     return out
 
 
-def _load(build: ImportBuild, finder: textures.TextureFinder, cache: textures.TextureCache,
+def _load(build: ImportBuild, finder: texture_search.TextureFinder, cache: textures.TextureCache,
           name: str) -> bpy.types.Image | None:
     """The image ``name`` finds (another extension standing in), or None: missing or no image."""
-    if finder.find(name, textures.name_variants(name)) is None:
+    if finder.find(name, texture_search.name_variants(name)) is None:
         return None
     image = textures.load_image(build, finder, cache, name, quiet=True)
     return None if cache.is_placeholder(image) else image
 
 
 def _apply_skin(build: ImportBuild, ent: Entity, materials: list[bpy.types.Material],
-                finder: textures.TextureFinder, cache: textures.TextureCache) -> str | None:
+                finder: texture_search.TextureFinder, cache: textures.TextureCache) -> str | None:
     """The ``textured`` image on the base colour of every material of the model; its file, or
     None when the entity names none or it is missing or no image (the model's textures stay)."""
     skin = ent.get("textured")
     if not skin:
         return None
-    if finder.find(skin, textures.name_variants(skin)) is None:
+    if finder.find(skin, texture_search.name_variants(skin)) is None:
         build.warn(f"entity '{ent.name}': its skin '{skin}' was not found (looked in "
                    f"{finder.where_looked()}); the model's own textures are kept")
         return None
@@ -164,7 +165,7 @@ def _apply_skin(build: ImportBuild, ent: Entity, materials: list[bpy.types.Mater
         return None
     for mat in materials:
         PrincipledBSDFWrapper(mat, is_readonly=False).base_color_texture.image = image
-        mat["x_fpe_textured"] = skin
+        mat[contract.FPE_TEXTURED] = skin
     return bpy.path.abspath(image.filepath)
 
 
@@ -174,7 +175,7 @@ _FILLS = {fpe_maps.SURFACE: (fpe_maps.SURFACE, fpe_maps.GLOSS, fpe_maps.METALLIC
 
 
 def _apply_maps(build: ImportBuild, ent: Entity, materials: list[bpy.types.Material],
-                finder: textures.TextureFinder, cache: textures.TextureCache) -> list[str]:
+                finder: texture_search.TextureFinder, cache: textures.TextureCache) -> list[str]:
     """The other maps of the entity (:mod:`..fpe_maps`) on its materials; one "kind file"
     entry for each map found. A map a field names and that is missing is a warning; a map
     only a naming rule suggests is looked for quietly, as the engines do, and never takes
@@ -281,6 +282,6 @@ def _collect(context, ent: Entity, objects: list[bpy.types.Object]) -> None:
 
 def _keep_fields(ent: Entity, objects: list[bpy.types.Object]) -> None:
     for ob in _roots(objects):
-        ob["x_fpe"] = ent.kept_fields()
-        ob["x_fpe_source"] = ent.data
-        ob["x_fpe_path"] = ent.path
+        ob[contract.FPE] = ent.kept_fields()
+        ob[contract.FPE_SOURCE] = ent.data
+        ob[contract.FPE_PATH] = ent.path

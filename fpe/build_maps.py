@@ -16,6 +16,7 @@ from __future__ import annotations
 import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
+from ..common import contract
 from . import maps as fpe_maps
 
 _WRAPPED = {fpe_maps.BASE_COLOR: "base_color_texture", fpe_maps.NORMAL: "normalmap_texture",
@@ -27,7 +28,7 @@ _DATA = frozenset({fpe_maps.NORMAL, fpe_maps.SPECULAR, fpe_maps.METALLIC, fpe_ma
 
 def node_name(kind: str) -> str:
     """The name of the Image Texture node a map of ``kind`` is in."""
-    return f"x_fpe_{kind}"
+    return contract.FPE_MAP_PREFIX + kind
 
 
 def wire(mat: bpy.types.Material, kind: str, image: bpy.types.Image) -> bpy.types.ShaderNodeTexImage | None:

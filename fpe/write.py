@@ -20,7 +20,8 @@ from collections.abc import Callable
 import bpy
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
-from ..common.frame_limits import clip_range
+from ..common import contract
+from ..common.timebase import clip_range
 from .entity import Entity, parse_entity, render
 
 
@@ -28,10 +29,10 @@ def entity_roots(objects: list[bpy.types.Object]) -> list[bpy.types.Object]:
     """The objects carrying an imported entity, once per entity file, in the given order."""
     out, seen = [], set()
     for ob in objects:
-        data = ob.get("x_fpe_source")
+        data = ob.get(contract.FPE_SOURCE)
         if not isinstance(data, bytes):
             continue
-        key = (ob.get("x_fpe_path", ""), data)
+        key = (ob.get(contract.FPE_PATH, ""), data)
         if key not in seen:
             seen.add(key)
             out.append(ob)
@@ -49,7 +50,7 @@ def entity_changes(ent: Entity, root: bpy.types.Object, model_name: str) -> dict
     for ob in _descendants(root):
         for slot in getattr(ob, "material_slots", ()):
             mat = slot.material
-            if mat is None or not mat.get("x_fpe_textured") or not mat.node_tree:
+            if mat is None or not mat.get(contract.FPE_TEXTURED) or not mat.node_tree:
                 continue
             tex = PrincipledBSDFWrapper(mat, is_readonly=True).base_color_texture
             image = tex.image if tex is not None and tex.node_image is not None else None
@@ -74,7 +75,7 @@ def entity_changes(ent: Entity, root: bpy.types.Object, model_name: str) -> dict
         now = (round(s.action_frame_start), round(s.action_frame_end))
         if now != clip_range(start, end):  # the range the importer gave the strip: unchanged
             changes[key] = f"{now[0]},{now[1]}"
-    kept = root.get("x_fpe")
+    kept = root.get(contract.FPE)
     if hasattr(kept, "to_dict"):
         for key, value in kept.to_dict().items():
             if ent.get(key) != str(value):
@@ -98,7 +99,8 @@ def write_entities(objects: list[bpy.types.Object], x_path: str, warn: Callable[
     folder, model_name = os.path.dirname(x_path), os.path.basename(x_path)
     written = []
     for root in roots:
-        ent = parse_entity(bytes(root["x_fpe_source"]), str(root.get("x_fpe_path", "")) or root.name)
+        source = bytes(root[contract.FPE_SOURCE])
+        ent = parse_entity(source, str(root.get(contract.FPE_PATH, "")) or root.name)
         target = os.path.join(folder, (ent.name or root.name) + ".fpe")
         if target in written:
             warn(f"two exported entities are named '{ent.name}'; only the first .fpe is written")

@@ -36,11 +36,11 @@ from typing import TYPE_CHECKING
 import bpy
 import numpy as np
 
-from ..blender import compat
-from ..common import anim_math, timebase
+from ..blender import compat, keyframes
+from ..common import anim_math, axes, contract, timebase
 from ..common.anim_math import affine_inverse, decompose_rows, make_continuous, quat_to_matrix
 from ..common.contract import target_key
-from ..common.frame_limits import MAX_FRAME, clamp, scene_range
+from ..common.timebase import MAX_FRAME, clamp, scene_range
 from ..xfile_core.model import KEY_MATRIX, KEY_MATRIX_DOC, KEY_POSITION, KEY_ROTATION, KEY_SCALE
 from . import custom_data
 
@@ -48,24 +48,9 @@ if TYPE_CHECKING:
     from ..xfile_core.model import Animation, Frame
     from .build import ImportBuild
 
-DEFAULT_TICKS_PER_SECOND = timebase.DEFAULT_TICKS_PER_SECOND
 
 
 # --- bpy-free math (the shared part is anim_math) -------------------------------------------
-
-
-class Converter:
-    """:func:`axes.matrix_to_blender` (the same formula, with the global scale) for many matrices."""
-
-    def __init__(self, conv_scaled: np.ndarray) -> None:
-        self.c4 = np.eye(4)
-        self.c4[:3, :3] = conv_scaled
-        self.c4_inv = affine_inverse(self.c4)
-
-    def __call__(self, file_matrices: np.ndarray) -> np.ndarray:
-        """File row-vector matrices (..., 4, 4) as Blender column-vector matrices."""
-        m = np.asarray(file_matrices, dtype=np.float64)
-        return self.c4 @ np.swapaxes(m, -1, -2) @ self.c4_inv
 
 
 def _key_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], list[str]]:
@@ -301,9 +286,6 @@ def split_basis(m: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.nda
 
 # --- Blender ---------------------------------------------------------------------------------
 
-# Keyframe enum values (blender-notes §6): interpolation 1 LINEAR; type 5 GENERATED marks
-# the keys this pass adds between the file's keys (the exporter leaves them out).
-_LINEAR, _GENERATED = 1, 5
 # Bone motion between keys is kept within this fraction of the model's size (issue 8 asks
 # 1e-3; a fifth of it leaves room for errors adding up along a chain of bones).
 MOTION_TOLERANCE = 2e-4
@@ -334,20 +316,13 @@ class _Track:
     extras: dict[str, list] = field(default_factory=dict)  # target -> the Animation's custom objects
 
 
-def converter_for(build: ImportBuild) -> Converter:
-    """The file-to-Blender matrix conversion of this import (axes and global scale)."""
-    return Converter(build.conv_scaled)
-
-
-def resolve_time_base(build: ImportBuild) -> timebase.TimeBase:
-    """The options' time base (older ``key_times_are_frames``/``ticks_per_second`` included)."""
+def resolve_time_base(build: ImportBuild) -> timebase.KeyTimeUnit:
+    """The options' time base (a ticks per second given with an Auto time base means ticks)."""
     opts = build.options
     mode = opts.time_base
-    if opts.key_times_are_frames:
-        mode = "FRAMES"
-    elif mode == "AUTO" and opts.ticks_per_second > 0:
+    if mode == "AUTO" and opts.ticks_per_second > 0:
         mode = "TICKS"
-    return timebase.choose_time_base(build.scene.ticks_per_second, timebase.key_time_arrays(build.scene),
+    return timebase.choose_key_unit(build.scene.ticks_per_second, timebase.key_time_arrays(build.scene),
                                      mode, opts.ticks_per_second)
 
 
@@ -386,9 +361,9 @@ def _fill_fcurve(new_fcurve: compat.NewFCurve, path: str, index: int, group: str
     kp.foreach_set("co", co)
     # Linear keys need no handles (fc.update computes them: a third of this pass); Blender
     # recomputes them when a key is edited or switched to Bezier.
-    kp.foreach_set("interpolation", np.full(n, _LINEAR, dtype=np.int8))
+    kp.foreach_set("interpolation", np.full(n, keyframes.LINEAR, dtype=np.int8))
     if added.any():
-        kp.foreach_set("type", np.where(added, _GENERATED, 0).astype(np.int8))
+        kp.foreach_set("type", np.where(added, keyframes.GENERATED, 0).astype(np.int8))
     if ch.cyclic:
         fc.modifiers.new("CYCLES")
 
@@ -405,7 +380,7 @@ def _write_track(new_fcurve: compat.NewFCurve, track: _Track) -> None:
             _fill_fcurve(new_fcurve, path, i, ch.group, ch, v, keep_all=constant and k == 0)
 
 
-def _set_scene_rate(build: ImportBuild, base: timebase.TimeBase) -> tuple[float, str]:
+def _set_scene_rate(build: ImportBuild, base: timebase.KeyTimeUnit) -> tuple[float, str]:
     """Frames per tick of this import, and the frame-rate part of the info line."""
     render = build.context.scene.render
     fps = render.fps / render.fps_base
@@ -450,7 +425,9 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
     build.info(f"Animation time base: {base.describe()} ({base.reason}); {rate_note}")
     ticks_per_frame = 1.0 / rate
     frames_by_name = _frames_by_name(build)
-    cv = converter_for(build)
+    cv = build.blender_matrix
+    c4 = axes.embed(build.conv_scaled)
+    c4_inv = affine_inverse(c4)
     size = model_size(build)
     tol = MOTION_TOLERANCE * size
     bones: dict[int, tuple] = {}
@@ -529,8 +506,8 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
             rep = key_tracks[members[0]][0]
             # basis = left · cv(Local) · right with cv(L) = C · Lᵀ · C⁻¹: C and C⁻¹ folded into
             # the per-animation factors, so the per-key work is two batched products.
-            lefts = np.array([targets[k][5] for k in members]) @ cv.c4
-            rights = cv.c4_inv @ np.array([targets[k][6] for k in members])
+            lefts = np.array([targets[k][5] for k in members]) @ c4
+            rights = c4_inv @ np.array([targets[k][6] for k in members])
             arcs = [arcs_decide(lefts[r:r + 1], rights[r:r + 1], rep, [key_tracks[k][0]], size, tol)
                     for r, k in enumerate(members)]
             # Rigid members decide added keys from arcs alone; the others need probes: two batches.
@@ -608,13 +585,6 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
 
 # --- what the exporter reads back (custom properties on the action) --------------------------
 
-PROP_SET = "x_set"  # the AnimationSet's name as the file wrote it ("" for none)
-PROP_SET_INDEX = "x_set_index"  # its place among the file's sets (the export writes them in that order)
-PROP_TICKS_PER_FRAME = "x_ticks_per_frame"  # file ticks per Blender frame at import
-PROP_TICKS_PER_SECOND = "x_ticks_per_second"  # the time base: ticks per second, 0 = frame numbers
-PROP_FILE_TPS = "x_anim_ticks_per_second"  # the file's AnimTicksPerSecond, -1 when absent
-PROP_KEYS = "x_keys"  # {target frame: key types as read, "4" (matrix) or "0,1,2"}
-PROP_OPTIONS = "x_animation_options"  # {target frame: [openclosed, positionquality], -1 = absent}
 
 
 def key_types_read(anim: Animation) -> str:
@@ -623,27 +593,28 @@ def key_types_read(anim: Animation) -> str:
     return ",".join(str(k) for k in kinds)
 
 
-def remember_time_base(act: bpy.types.Action, aset, base: timebase.TimeBase, ticks_per_frame: float,
+def remember_time_base(act: bpy.types.Action, aset, base: timebase.KeyTimeUnit, ticks_per_frame: float,
                        file_tps: int | None, index: int = 0) -> None:
     """Keep the file's time base (and the set's name and place) on the action, for the exporter."""
-    act[PROP_SET] = aset.name or ""
-    act[PROP_SET_INDEX] = int(index)
-    act[PROP_TICKS_PER_FRAME] = float(ticks_per_frame)
-    act[PROP_TICKS_PER_SECOND] = float(base.ticks_per_second or 0.0)
+    act[contract.SET] = aset.name or ""
+    act[contract.SET_INDEX] = int(index)
+    act[contract.TICKS_PER_FRAME] = float(ticks_per_frame)
+    act[contract.TICKS_PER_SECOND] = float(base.ticks_per_second or 0.0)
     # An ID property int holds 32 bits; AnimTicksPerSecond is a DWORD: larger ones are kept as floats.
-    act[PROP_FILE_TPS] = -1 if file_tps is None else int(file_tps) if file_tps < 2**31 else float(file_tps)
+    act[contract.FILE_TICKS_PER_SECOND] = (-1 if file_tps is None else int(file_tps) if file_tps < 2**31
+                                          else float(file_tps))
 
 
 def remember_keys(act: bpy.types.Action, track: _Track) -> None:
     """Add the track's key types and AnimationOptions to the action's (one action may hold
     several IDs' slots)."""
-    keys = dict(act.get(PROP_KEYS, {}))
+    keys = dict(act.get(contract.KEYS, {}))
     keys.update(track.keys)
-    act[PROP_KEYS] = keys
+    act[contract.KEYS] = keys
     if track.options:
-        opts = {k: list(v) for k, v in act.get(PROP_OPTIONS, {}).items()}
+        opts = {k: list(v) for k, v in act.get(contract.ANIMATION_OPTIONS, {}).items()}
         opts.update(track.options)
-        act[PROP_OPTIONS] = opts
+        act[contract.ANIMATION_OPTIONS] = opts
 
 
 def set_action_range(act: bpy.types.Action, start: float, end: float) -> None:

@@ -2,7 +2,7 @@
 """Armatures, vertex groups and the Armature modifier for skinned meshes (issue 4).
 
 The math, in Blender's column-vector world space (``cv`` = ``ImportBuild.blender_matrix``,
-batched in ``animation.Converter``):
+batched in ``ImportBuild.blender_matrix``):
 
 - The file skins ``v' = Σ w · v · Offset_b · BoneWorld_b`` (row vectors) and ignores the
   mesh frame's own matrix. Blender deforms ``Σ w · Arm · Pose_b · Rest_b⁻¹ · Arm⁻¹ · Obj · v``.
@@ -24,31 +24,19 @@ float32 head/tail/roll storage cannot drift the pose.
 from __future__ import annotations
 
 import contextlib
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import bpy
 import numpy as np
 from mathutils import Matrix
 
-from .animation import affine_inverse, converter_for
+from ..common.anim_math import affine_inverse
+from .build import ArmatureResult, ImportBuild
 from .names import BONE_NAME_BYTES, cut
 from .skeleton import SkeletonPlan, bone_rests, skin_header_warnings
 
 if TYPE_CHECKING:
     from ..xfile_core.model import Frame, Mesh
-    from .build import ImportBuild
-
-
-@dataclass
-class ArmatureResult:
-    """What the animation pass needs to key one armature's bones."""
-
-    object: bpy.types.Object
-    bone_names: dict[int, str] = field(default_factory=dict)  # id(frame) -> bone name
-    # id(frame) -> (left, right) with matrix_basis = left · cv(Local) · right
-    basis_factors: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    skinned_objects: list[bpy.types.Object] = field(default_factory=list)  # meshes it deforms
 
 
 # --- vertex groups ---------------------------------------------------------------------------
@@ -176,7 +164,7 @@ def _raw_rests(build: ImportBuild, plan: SkeletonPlan, arm_world: np.ndarray,
     those binds put it (``K = bind · cv(Offset)``), which is where the file's skinning puts it
     whatever its frame says; offsets that disagree between bones cannot all hold: warned.
     """
-    cv = converter_for(build)
+    cv = build.blender_matrix
     offsets: dict[str, np.ndarray] = {}
     for mesh in plan.meshes:
         k = mesh_k.get(id(mesh))
@@ -259,7 +247,7 @@ class _EditModeGuard:
 
 def _build_one(build: ImportBuild, plan: SkeletonPlan) -> ArmatureResult:
     opts = build.options
-    cv = converter_for(build)
+    cv = build.blender_matrix
     arm_world = cv(build.file_world_matrix(plan.root_parent))
     inv_arm = affine_inverse(arm_world)
     entries = _mesh_frames(build, plan)
@@ -359,7 +347,7 @@ def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
     if not pending:
         return
     build.context.view_layer.update()
-    cv = converter_for(build)
+    cv = build.blender_matrix
     worlds = [np.array(ob.matrix_world) for ob, _ in pending]
     for (ob, frame), world in zip(pending, worlds, strict=True):
         res = owner[id(frame)]

@@ -15,17 +15,26 @@ so the axis change and the global scale are applied in exactly one way:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import bpy
 import numpy as np
 
 from ..common import axes
+from ..common.reports import Lines
 from ..xfile_core.model import Frame, Mesh, Scene
 from .options import ImportOptions
 
-if TYPE_CHECKING:
-    from .armature import ArmatureResult
+
+@dataclass
+class ArmatureResult:
+    """What the animation pass needs to key one armature's bones."""
+
+    object: bpy.types.Object
+    bone_names: dict[int, str] = field(default_factory=dict)  # id(frame) -> bone name
+    # id(frame) -> (left, right) with matrix_basis = left · cv(Local) · right
+    basis_factors: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    skinned_objects: list[bpy.types.Object] = field(default_factory=list)  # meshes it deforms
 
 
 @dataclass
@@ -51,11 +60,10 @@ class ImportBuild:
     materials: dict[int, bpy.types.Material] = field(default_factory=dict)  # id(model material) -> mat
     zero_alpha_materials: list[str] = field(default_factory=list)  # names, for one warning
     unused_materials: list[bpy.types.Material] = field(default_factory=list)  # top-level, in no list
-    warnings: list[str] = field(default_factory=list)
-    infos: list[str] = field(default_factory=list)  # what the import chose, for INFO reports
+    warnings: Lines = field(default_factory=Lines)
+    infos: Lines = field(default_factory=Lines)  # what the import chose, for INFO reports
     created: list[bpy.types.ID] = field(default_factory=list)
     objects: list[bpy.types.Object] = field(default_factory=list)
-    _warned: set[str] = field(default_factory=set)
     _world: dict[int, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -73,14 +81,11 @@ class ImportBuild:
 
     def warn(self, msg: str) -> None:
         """Record a warning once, however often it is raised."""
-        if msg not in self._warned:
-            self._warned.add(msg)
-            self.warnings.append(msg)
+        self.warnings(msg)
 
     def info(self, msg: str) -> None:
         """Record a line saying what the import chose (an INFO report, not a warning)."""
-        if msg not in self.infos:
-            self.infos.append(msg)
+        self.infos(msg)
 
     def track(self, idblock):
         """Remember a datablock this import created, so a failed import can remove it."""
@@ -107,7 +112,8 @@ class ImportBuild:
         return world
 
     def blender_matrix(self, file_matrix: np.ndarray) -> np.ndarray:
-        """A file (row-vector) transform as a Blender column-vector 4x4, with the global scale."""
+        """File (row-vector) transforms, (4, 4) or (..., 4, 4), as Blender column-vector 4x4s,
+        with the global scale (:func:`axes.matrix_to_blender`)."""
         return axes.matrix_to_blender(file_matrix, self.conv_scaled)
 
     def blender_points(self, points: np.ndarray) -> np.ndarray:

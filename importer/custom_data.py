@@ -17,58 +17,23 @@
 
 from __future__ import annotations
 
-import zlib
-
 import bpy
-import numpy as np
 
+from ..blender import fingerprints
+from ..common import contract, kept_text
 from ..common.contract import target_key
-from ..xfile_core import strings
 from ..xfile_core.encode import Encoder
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Mesh, PatchMesh, Scene
-from ..xfile_core.templates import Template, same_declaration, standard_registry
+from ..xfile_core.templates import Template, same_declaration
 from ..xfile_core.tree import DataObject, Document
-from ..xfile_core.writer import write_tree_bytes
 from .build import ImportBuild
-
-DATA = "x_data"
-TEMPLATES = "x_templates"
-RAW_NAME = "x_raw_name"
-ENCODING = "x_encoding"
-LEADING = "x_data_leading"  # on the scene: how many of its x_data objects come before the frames
-PATCH = "x_patch"
-PATCH_CHECK = "x_patch_check"
-ANIMATION_DATA = "x_animation_data"  # on an action: {target frame: its Animation's custom objects}
-MATERIALS = "x_materials"  # on the scene: the file's top-level materials that no mesh uses
-
-_STANDARD = frozenset(n.lower() for n in standard_registry().names())
-
-
-def text_form(objects: list[DataObject], templates: list[Template], declare_all: bool = False) -> str:
-    """``objects`` as a text ``.x`` file (UTF-8 text) declaring the templates they use.
-
-    ``declare_all``: declare every template in ``templates`` even when no object uses it."""
-    registry = standard_registry()
-    for t in templates:
-        registry.add(t)
-    doc = Document(objects=list(objects), registry=registry,
-                   templates=[t for t in templates if t.name.lower() not in _STANDARD] if declare_all else [])
-    raw = write_tree_bytes(strings.encode_document(doc, "utf-8", keep_raw=False), "txt")
-    return raw.decode("utf-8")
-
-
-def patch_check(me: bpy.types.Mesh) -> str:
-    """A fingerprint of a mesh's vertex positions and face count (is it still the tessellation?)."""
-    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
-    me.vertices.foreach_get("co", co)
-    return f"{len(me.vertices)}:{len(me.polygons)}:{zlib.crc32(np.round(co, 5).tobytes()):08x}"
 
 
 def _raw_name(idb, name) -> None:
     raw = getattr(name, "raw", None)
     if isinstance(raw, bytes):
-        idb[RAW_NAME] = raw.hex()
+        idb[contract.RAW_NAME] = raw.hex()
 
 
 def _keep(build: ImportBuild, holder, key: str, objects: list[DataObject], templates: list[Template],
@@ -77,7 +42,7 @@ def _keep(build: ImportBuild, holder, key: str, objects: list[DataObject], templ
     import) when the text encoding cannot hold them (a string with '"', a NaN read from a
     binary file) or the objects do not fit their declarations."""
     try:
-        holder[key] = text_form(objects, templates, **kw)
+        holder[key] = kept_text.text_form(objects, templates, **kw)
     except (XFileError, ValueError, TypeError) as exc:
         build.warn(f"{label}: its custom data cannot be kept as text ({exc}); it is not kept")
         return False
@@ -88,7 +53,7 @@ def keep_set_data(build: ImportBuild, act: bpy.types.Action, objects: list[DataO
                   set_name: str) -> None:
     """The AnimationSet's own custom objects, on the action made from it."""
     if objects:
-        _keep(build, act, DATA, objects, list(build.scene.templates), f"AnimationSet '{set_name}'")
+        _keep(build, act, contract.DATA, objects, list(build.scene.templates), f"AnimationSet '{set_name}'")
 
 
 def keep_animation_data(build: ImportBuild, act: bpy.types.Action, by_target: dict[str, list[DataObject]],
@@ -97,14 +62,14 @@ def keep_animation_data(build: ImportBuild, act: bpy.types.Action, by_target: di
     (an action can hold several IDs' slots, so the entries of later tracks are added)."""
     if not by_target:
         return
-    earlier = act.get(ANIMATION_DATA)
+    earlier = act.get(contract.ANIMATION_DATA)
     kept = dict(earlier.items()) if hasattr(earlier, "items") else {}
     templates = list(build.scene.templates)
     for target, objects in by_target.items():
         _keep(build, kept, target_key(target), objects, templates,
               f"AnimationSet '{set_name}', animation of '{target}'")
     if kept:
-        act[ANIMATION_DATA] = kept
+        act[contract.ANIMATION_DATA] = kept
 
 
 def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
@@ -124,7 +89,7 @@ def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
             lost += len(frame.extras)
             continue
         if frame.extras:
-            _keep(build, holder, DATA, frame.extras, templates, f"frame {frame.name!r}")
+            _keep(build, holder, contract.DATA, frame.extras, templates, f"frame {frame.name!r}")
         if isinstance(holder, bpy.types.Object):
             _raw_name(holder, frame.name)
     for mesh in scene.all_meshes():
@@ -133,11 +98,12 @@ def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
             continue
         _raw_name(me, mesh.name)
         if mesh.extras:
-            _keep(build, me, DATA, mesh.extras, templates, f"mesh {mesh.name!r}")
+            _keep(build, me, contract.DATA, mesh.extras, templates, f"mesh {mesh.name!r}")
         patch = patch_sources.get(id(mesh))
         if patch is not None:
-            _keep(build, me, PATCH, [Encoder(Scene()).patch_mesh(patch)], templates, f"patch {patch.name!r}")
-            me[PATCH_CHECK] = patch_check(me)
+            _keep(build, me, contract.PATCH, [Encoder(Scene()).patch_mesh(patch)], templates,
+                  f"patch {patch.name!r}")
+            me[contract.PATCH_CHECK] = fingerprints.mesh_fingerprint(me)
     if lost:  # the hierarchy pass keeps every frame with custom objects: a bug if this happens
         build.warn(f"{lost} custom data objects sit in frames that got no object; they are not kept")
     materials = _materials(scene)
@@ -147,28 +113,16 @@ def store(build: ImportBuild, patch_sources: dict[int, PatchMesh]) -> None:
             continue
         _raw_name(bmat, mat.name)
         if mat.extras:
-            _keep(build, bmat, DATA, mat.extras, templates, f"material {mat.name!r}")
+            _keep(build, bmat, contract.DATA, mat.extras, templates, f"material {mat.name!r}")
     bscene = getattr(build.context, "scene", None)
     if bscene is not None:
         _store_top_level(build, bscene, scene, templates)
 
 
-def read_text_form(text, label: str) -> Document | None:
-    """A kept text (:func:`text_form`) read back, its strings plain (new text from now on);
-    None when ``text`` is empty or not a string, XFileError when it is not ``.x`` text."""
-    if not isinstance(text, str) or not text.strip():
-        return None
-    from ..xfile_core.reader import read_tree_bytes
-
-    doc = read_tree_bytes(text.encode("utf-8"), label, encoding="utf-8")
-    strings.plain(doc)
-    return doc
-
-
 def _kept_document(build: ImportBuild, holder, key: str) -> Document | None:
     """What an earlier import left in ``holder[key]``, read back (None when there is none)."""
     try:
-        return read_text_form(holder.get(key), key)
+        return kept_text.read_text_form(holder.get(key), key)
     except XFileError as exc:
         build.warn(f"the scene's {key} is not .x text ({exc}); replaced by this file's")
         return None
@@ -179,10 +133,10 @@ def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[T
     after those an earlier import into the same scene left there (the export writes the
     scene, so both files' objects belong in it): leading objects with the leading ones,
     the others after them."""
-    kept_templates = _kept_document(build, bscene, TEMPLATES)
+    kept_templates = _kept_document(build, bscene, contract.TEMPLATES)
     clash = _clash(kept_templates.templates if kept_templates is not None else [], templates)
     if scene.extras:
-        earlier = _kept_document(build, bscene, DATA)
+        earlier = _kept_document(build, bscene, contract.DATA)
         clash = clash or (earlier is not None and _clash(earlier.templates, templates))
         if clash:
             build.warn(f"the file's top-level custom data is not kept: it declares template '{clash}' "
@@ -191,28 +145,28 @@ def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[T
             objects, lead = list(scene.extras), scene.leading_extras
             decls = list(templates)
             if earlier is not None:
-                before = max(0, min(int(bscene.get(LEADING, 0) or 0), len(earlier.objects)))
+                before = max(0, min(int(bscene.get(contract.DATA_LEADING, 0) or 0), len(earlier.objects)))
                 objects = (earlier.objects[:before] + objects[:lead] + earlier.objects[before:]
                            + objects[lead:])
                 lead += before
                 decls = list(earlier.templates) + _new_templates(decls, earlier.templates)
-            if _keep(build, bscene, DATA, objects, decls, "the file's top level"):
-                bscene[LEADING] = lead
-    if any(t.name.lower() not in _STANDARD for t in templates):
+            if _keep(build, bscene, contract.DATA, objects, decls, "the file's top level"):
+                bscene[contract.DATA_LEADING] = lead
+    if any(t.name.lower() not in kept_text.STANDARD_NAMES for t in templates):
         # The earlier declarations first: on a clash they stay (the data kept with them needs them).
         earlier_decls = list(kept_templates.templates) if kept_templates is not None else []
         decls = earlier_decls + _new_templates(templates, earlier_decls)
-        _keep(build, bscene, TEMPLATES, [], decls, "the file's templates", declare_all=True)
-    if scene.encoding and not bscene.get(ENCODING):
-        bscene[ENCODING] = scene.encoding  # the first file's: new names are written in it
+        _keep(build, bscene, contract.TEMPLATES, [], decls, "the file's templates", declare_all=True)
+    if scene.encoding and not bscene.get(contract.ENCODING):
+        bscene[contract.ENCODING] = scene.encoding  # the first file's: new names are written in it
     if build.unused_materials:
-        earlier = [m for m in (bscene.get(MATERIALS) or []) if isinstance(m, bpy.types.Material)]
-        bscene[MATERIALS] = earlier + [m for m in build.unused_materials if m not in earlier]
+        earlier = [m for m in (bscene.get(contract.MATERIALS) or []) if isinstance(m, bpy.types.Material)]
+        bscene[contract.MATERIALS] = earlier + [m for m in build.unused_materials if m not in earlier]
 
 
 def _clash(earlier: list[Template], templates: list[Template]) -> str:
     """The name of a custom template ``templates`` declares otherwise than ``earlier``, or ''."""
-    before = {t.name.lower(): t for t in earlier if t.name.lower() not in _STANDARD}
+    before = {t.name.lower(): t for t in earlier if t.name.lower() not in kept_text.STANDARD_NAMES}
     for t in templates:
         old = before.get(t.name.lower())
         if old is not None and not same_declaration(old, t):

@@ -28,6 +28,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
+from ..common import contract
 from ..xfile_core.model import Frame, Mesh
 from . import names
 from .build import ImportBuild
@@ -37,7 +38,7 @@ def _new_object(build: ImportBuild, name: str, data) -> bpy.types.Object:
     short = names.fit(name, build.warn)
     ob = build.track(bpy.data.objects.new(short, data))
     if short != name:
-        ob["x_name"] = name
+        ob[contract.NAME] = name
     build.collection.objects.link(ob)
     build.objects.append(ob)
     return ob

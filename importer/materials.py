@@ -41,12 +41,10 @@ import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from ..blender import compat
-from ..common import materials_math
+from ..common import contract, materials_math, texture_search
 from ..xfile_core.model import Material
 from . import names, textures
 from .build import ImportBuild
-
-SPHERE_NODE = "x_sphere_map"
 
 
 def build_materials(build: ImportBuild) -> None:
@@ -72,7 +70,8 @@ def build_materials(build: ImportBuild) -> None:
                    + (f" and {more} more" if more > 0 else ""))
 
 
-def _keep_unused(build: ImportBuild, finder: textures.TextureFinder, cache: textures.TextureCache) -> None:
+def _keep_unused(build: ImportBuild, finder: texture_search.TextureFinder,
+                 cache: textures.TextureCache) -> None:
     """Top-level Materials no mesh uses (3ds Max lists every material at the top of the file)
     become materials with a fake user; the custom-data pass lists them on the scene
     (``x_materials``) so that the export writes them back."""
@@ -89,10 +88,10 @@ def _keep_unused(build: ImportBuild, finder: textures.TextureFinder, cache: text
                    + (f" and {more} more" if more > 0 else ""))
 
 
-def texture_finder(build: ImportBuild) -> textures.TextureFinder:
+def texture_finder(build: ImportBuild) -> texture_search.TextureFinder:
     """The texture lookup around the imported file, with the user's extra search folders."""
     x_dir = os.path.dirname(os.path.abspath(build.filepath)) if build.filepath else os.getcwd()
-    return textures.TextureFinder(x_dir, split_folders(build.options.texture_folders))
+    return texture_search.TextureFinder(x_dir, split_folders(build.options.texture_folders))
 
 
 def split_folders(text: str) -> tuple[str, ...]:
@@ -100,7 +99,7 @@ def split_folders(text: str) -> tuple[str, ...]:
     return tuple(p.strip() for p in (text or "").split(";") if p.strip())
 
 
-def material_for(build: ImportBuild, mat: Material, finder: textures.TextureFinder,
+def material_for(build: ImportBuild, mat: Material, finder: texture_search.TextureFinder,
                  cache: textures.TextureCache) -> bpy.types.Material:
     """The Blender material of a model Material, created on first use."""
     found = build.materials.get(id(mat))
@@ -109,14 +108,14 @@ def material_for(build: ImportBuild, mat: Material, finder: textures.TextureFind
     full = mat.name or "Material"
     bmat = build.track(bpy.data.materials.new(names.fit(full, build.warn)))
     if bmat.name != full and len(full.encode("utf-8")) > names.MAX_NAME_BYTES:
-        bmat["x_name"] = full
+        bmat[contract.NAME] = full
     build.materials[id(mat)] = bmat
     fill_material(build, bmat, mat, finder, cache)
     return bmat
 
 
 def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
-                  finder: textures.TextureFinder, cache: textures.TextureCache) -> None:
+                  finder: texture_search.TextureFinder, cache: textures.TextureCache) -> None:
     """Set the Principled BSDF inputs of ``bmat`` from ``mat`` (mapping in the module docstring)."""
     if not bmat.node_tree:  # 4.2 starts without nodes; 5.0 already has them (use_nodes is deprecated)
         bmat.use_nodes = True
@@ -130,7 +129,7 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
     alpha = min(max(rgba[3], 0.0), 1.0) if rgba[3] == rgba[3] else 1.0  # NaN: opaque
     if alpha == 0.0:
         build.zero_alpha_materials.append(bmat.name)
-        bmat["x_alpha"] = 0.0
+        bmat[contract.ALPHA] = 0.0
         alpha = 1.0
     w.alpha = alpha
     bmat.diffuse_color = (*rgba[:3], w.alpha)  # the viewport's solid-mode colour
@@ -151,9 +150,9 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
         texture = texture or effect_texture
     if texture:
         if mat.texture_filename:
-            bmat["x_texture_filename"] = mat.texture_filename
+            bmat[contract.TEXTURE_FILENAME] = mat.texture_filename
         # Each reading of the name's bytes (UTF-8, Shift-JIS, ...) split alike, best first.
-        refs = [textures.split_texture_filename(v) for v in textures.name_variants(texture)]
+        refs = [texture_search.split_texture_filename(v) for v in texture_search.name_variants(texture)]
         colors = list(dict.fromkeys(r.color for r in refs if r.color))
         spheres = list(dict.fromkeys(r.sphere for r in refs if r.sphere))
         if colors:
@@ -164,7 +163,7 @@ def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,
 
 def _keep_effect(bmat: bpy.types.Material, effect) -> str | None:
     """Store the EffectInstance on the material; return its first texture name parameter."""
-    bmat["x_effect"] = effect.filename
+    bmat[contract.EFFECT] = effect.filename
     params: dict = {}
     texture = None
     for p in effect.params:
@@ -177,13 +176,13 @@ def _keep_effect(bmat: bpy.types.Material, effect) -> str | None:
             params[p.name] = str(p.value)
             if texture is None and p.name.lower().startswith("texture") and p.name.lower().endswith("@name"):
                 texture = str(p.value) or None
-    bmat["x_effect_params"] = params
+    bmat[contract.EFFECT_PARAMS] = params
     return texture
 
 
 def _sphere_node(bmat: bpy.types.Material, image: bpy.types.Image) -> None:
     node = bmat.node_tree.nodes.new("ShaderNodeTexImage")
-    node.name = SPHERE_NODE
+    node.name = contract.SPHERE_NODE
     node.label = "Sphere map"
     node.image = image
     node.location = (-600.0, -400.0)

@@ -22,6 +22,7 @@ import bpy
 import numpy as np
 
 from ..blender import compat
+from ..common import contract
 from . import geometry, names, normals
 from .build import ImportBuild
 
@@ -73,7 +74,7 @@ def build_meshes(build: ImportBuild, progress=None) -> None:
         deformed = bool(build.options.import_skin and mesh.skin_weights)
         me = create_mesh(build, names.fit(label, build.warn), arrays, deformed)
         if len(label.encode("utf-8")) > names.MAX_NAME_BYTES:
-            me["x_name"] = label  # the full name, for the exporter (Blender cut it)
+            me[contract.NAME] = label  # the full name, for the exporter (Blender cut it)
         build.mesh_data[id(mesh)] = me
         build.vertex_maps[id(mesh)] = (arrays.vertex_map if arrays.vertex_map is not None
                                        else np.arange(len(mesh.positions), dtype=np.int64))

@@ -26,7 +26,6 @@ class ImportOptions:
     # keys step by 1, else 4800 ticks/s), "TICKS" (``ticks_per_second``) or "FRAMES".
     time_base: str = "AUTO"
     ticks_per_second: float = 0.0  # with "TICKS"; > 0 with "AUTO" also means "TICKS" (older callers)
-    key_times_are_frames: bool = False  # older callers: the same as time_base="FRAMES"
     set_frame_rate: bool = True  # keys on a regular grid set the scene's fps so they land on whole frames
     # Names and strings: "auto" (UTF-8, else Shift-JIS, else Windows-1252) or one of
     # "utf-8", "shift-jis", "windows-1252" (xfile_core.strings).

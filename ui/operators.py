@@ -21,12 +21,15 @@ from bpy.props import (
 )
 from bpy_extras.io_utils import ExportHelper, ImportHelper, orientation_helper, path_reference_mode
 
-FORMAT_ITEMS = [
-    ("txt", "Text", "Plain text (xof ... txt)"),
-    ("bin", "Binary", "Binary tokens (xof ... bin)"),
-    ("tzip", "Compressed Text", "MSZIP-compressed text (xof ... tzip)"),
-    ("bzip", "Compressed Binary", "MSZIP-compressed binary (xof ... bzip)"),
-]
+from ..xfile_core.header import FORMATS
+
+_FORMAT_LABELS = {
+    "txt": ("Text", "Plain text (xof ... txt)"),
+    "bin": ("Binary", "Binary tokens (xof ... bin)"),
+    "tzip": ("Compressed Text", "MSZIP-compressed text (xof ... tzip)"),
+    "bzip": ("Compressed Binary", "MSZIP-compressed binary (xof ... bzip)"),
+}
+FORMAT_ITEMS = [(fmt, *_FORMAT_LABELS[fmt]) for fmt in FORMATS]
 FLOAT_ITEMS = [
     ("32", "32-bit", "Single-precision floats, what most DirectX 9 tools expect"),
     ("64", "64-bit", "Double-precision floats"),
@@ -233,10 +236,6 @@ class IMPORT_SCENE_OT_directx_x(bpy.types.Operator, ImportHelper):
         description="When the keys sit on a regular grid, set the scene's frame rate so that they land on "
                     "whole frames (keys between frames keep their fractional frame)",
         default=True)
-    key_times_are_frames: BoolProperty(
-        name="Key Times Are Frames",
-        description="Older name of Time Base 'Frame Numbers', kept for presets and scripts",
-        default=False, options={'HIDDEN'})
     text_encoding: EnumProperty(
         name="Text Encoding", description="How names and strings in the file are decoded",
         items=TEXT_ENCODING_ITEMS, default="auto")
@@ -354,10 +353,6 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
     export_materials: BoolProperty(
         name="Materials", description="Write materials and their base color textures", default=True)
     path_mode: path_reference_mode
-    # Before Path Mode there was this switch; scripts that set it still get the copies (= Path Mode Copy).
-    copy_images: BoolProperty(
-        name="Copy Images", description="Copy the texture images next to the .x file (Path Mode Copy)",
-        default=False, options={'HIDDEN'})
     use_active_collection: BoolProperty(
         name="Active Collection",
         description="Export only objects from the active collection (and its children)", default=False)

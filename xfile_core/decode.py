@@ -35,7 +35,7 @@ from .model import (
     VertexDuplicationIndices,
     VertexElement,
 )
-from .templates import standard_registry
+from .standard_templates import standard_registry
 from .tree import DataObject, Document, Reference, Rows
 
 _KEY_WIDTHS = {0: 4, 1: 3, 2: 3, 3: 16, 4: 16}

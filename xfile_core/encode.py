@@ -22,7 +22,8 @@ from .model import (
     PatchMesh,
     Scene,
 )
-from .templates import TemplateRegistry, standard_registry
+from .standard_templates import standard_registry
+from .templates import TemplateRegistry
 from .tree import DataObject, Document, Reference, Rows
 
 

@@ -12,9 +12,9 @@ from .header import HEADER_SIZE, parse_header
 from .model import Scene
 from .mszip import decompress
 from .parser import Parser
+from .standard_templates import standard_registry
 from .strings import decode_document as decode_strings
 from .strings import normalize, shift_jis_pairs
-from .templates import standard_registry
 from .text_lexer import TextLexer
 from .tree import Document
 

@@ -22,6 +22,7 @@ from .errors import XFileError
 from .header import FLOAT_SIZES, FORMATS, HEADER_SIZE, VERSIONS, Header, parse_header
 from .model import Scene
 from .mszip import compress
+from .standard_templates import standard_registry
 from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, encode_document, is_utf8, reads_as_name
 from .templates import (
     FLOAT_TYPES,
@@ -30,7 +31,6 @@ from .templates import (
     Member,
     Template,
     TemplateRegistry,
-    standard_registry,
 )
 from .text_format import format_table
 from .tree import DataObject, Document, Reference, Rows

@@ -140,7 +140,7 @@ def test_matrix_keys_are_decomposed(importer, clean_scene, key_type):
     (None, {}, 4800 / 4800),  # no AnimTicksPerSecond: 4800 ticks per second
     (24, {}, 4800 / 24),
     (4800, {"ticks_per_second": 480.0}, 4800 / 480),  # the option wins over the file
-    (4800, {"key_times_are_frames": True}, None),  # FPS Creator: times are frame numbers
+    (4800, {"time_base": "FRAMES"}, None),  # FPS Creator: times are frame numbers
 ])
 def test_tick_rates(importer, clean_scene, tps, opts, expected_last):
     keys = [AnimationKey(2, np.array([0, 4800]), np.array([[0, 0, 0], [1, 0, 0]], float))]
@@ -255,16 +255,14 @@ def test_bench_runs_tiny(tmp_path):
     assert ("x fbx C++" if cpp else "x fbx py") in proc.stdout
 
 
-def test_batched_conversion_equals_axes_module(addon):
-    animation = importlib.import_module(addon.__name__ + ".importer.animation")
+def test_axis_conversion_equals_blenders(addon):
+    """common.axes computes bpy_extras.io_utils.axis_conversion in numpy, for all 24 choices."""
+    from bpy_extras.io_utils import axis_conversion
+
     axes = importlib.import_module(addon.__name__ + ".common.axes")
-    rng = np.random.default_rng(7)
-    conv = axes.conversion("-Z", "Y") * 2.5
-    mats = np.zeros((5, 4, 4))
-    mats[:, :3, :3] = rng.normal(size=(5, 3, 3))
-    mats[:, 3, :3] = rng.normal(size=(5, 3))
-    mats[:, 3, 3] = 1
-    got = animation.Converter(conv)(mats)
-    for m, g in zip(mats, got, strict=True):
-        np.testing.assert_allclose(g, axes.matrix_to_blender(m, conv), atol=1e-12)
-        np.testing.assert_allclose(animation.affine_inverse(g), np.linalg.inv(g), atol=1e-9)
+    names = ("X", "Y", "Z", "-X", "-Y", "-Z")
+    pairs = [(f, u) for f in names for u in names if f.lstrip("-") != u.lstrip("-")]
+    assert len(pairs) == 24
+    for forward, up in pairs:
+        ref = np.array(axis_conversion(from_forward=forward, from_up=up).to_3x3())
+        np.testing.assert_array_equal(axes.axis_conversion(forward, up), ref)

@@ -103,7 +103,6 @@ def test_anim_ticks_per_second_file(importer, clean_scene):
 
 @pytest.mark.parametrize(("opts", "want"), [
     ({"time_base": "FRAMES"}, [0, 160, 320]),
-    ({"key_times_are_frames": True}, [0, 160, 320]),  # the older option maps to Frame Numbers
     ({"time_base": "TICKS", "ticks_per_second": 160}, [0, 24, 48]),
     ({"ticks_per_second": 160}, [0, 24, 48]),  # older callers: a rate alone means ticks
 ])
@@ -164,7 +163,7 @@ def test_rotation_between_keys_is_spherical(importer, clean_scene, angle):
 
 def test_x_convert_animation_flags(addon, clean_scene, corpus_dir, tmp_path, capsys):
     arguments = importlib.import_module(addon.__name__ + ".cli.arguments")
-    args = arguments.build_parser().parse_args(["a.x", "--key-times-are-frames", "--sample-every-frame"])
+    args = arguments.build_parser().parse_args(["a.x", "--time-base", "frames", "--sample-every-frame"])
     assert arguments.animation_options(args) == ({"time_base": "FRAMES", "ticks_per_second": 0.0,
                                             "set_frame_rate": True}, {"sample_every_frame": True})
     src = find(corpus_dir, "kid.x")  # key times 0..79, frame numbers

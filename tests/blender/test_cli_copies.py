@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """x_convert's texture copies: named by the models, they never replace an output of the run nor
-another file unless --overwrite; and .x -> .x honours --path-mode and --copy-images too."""
+another file unless --overwrite; and .x -> .x honours --path-mode too."""
 
 from __future__ import annotations
 
@@ -62,7 +62,7 @@ def test_copies_never_replace_an_output_of_the_run(addon, capsys, xdir):
            "d": png(src / "tex" / "a.x", BLUE)}  # named like a's output, written before
     models = [textured_obj(src, name, f"tex/{tex[name].name}") if name in tex else
               textured_obj(src, name, "tex/none.png") for name in "abcd"]
-    rc, lines, err = run(addon, capsys, "--copy-images", "--out-dir", out, *models)
+    rc, lines, err = run(addon, capsys, "--path-mode", "copy", "--out-dir", out, *models)
     assert lines[-1] == "4 of 4 converted" and rc == 0, err
     for name in "abcd":
         assert (out / f"{name}.x").read_bytes()[:4] == b"xof ", name
@@ -83,13 +83,13 @@ def test_copies_replace_another_file_only_with_overwrite(addon, capsys, xdir):
     (out / "t.png").write_bytes(b"someone else's texture")
     old = time.time() - 3600
     os.utime(out / "t.png", (old, old))
-    rc, _, err = run(addon, capsys, "--copy-images", "--out-dir", out, model)
+    rc, _, err = run(addon, capsys, "--path-mode", "copy", "--out-dir", out, model)
     assert rc == 0
     assert texture_of(addon, out / "m.x") == "t_1.png"
     assert (out / "t.png").read_bytes() == b"someone else's texture"
     assert (out / "t_1.png").read_bytes() == texture.read_bytes()
     # --overwrite replaces outputs and older files, with a warning; never one this run wrote.
-    rc, _, err = run(addon, capsys, "--copy-images", "--overwrite", "--out-dir", out, model)
+    rc, _, err = run(addon, capsys, "--path-mode", "copy", "--overwrite", "--out-dir", out, model)
     assert rc == 0
     assert texture_of(addon, out / "m.x") == "t.png"
     assert (out / "t.png").read_bytes() == texture.read_bytes()
@@ -111,7 +111,6 @@ def textured_x(sample_x, xdir) -> Path:
     (["--path-mode", "strip"], "checker.bmp"),
     (["--path-mode", "relative"], "../in/checker.bmp"),
     (["--path-mode", "absolute"], "{in}/checker.bmp"),
-    (["--copy-images"], "checker.bmp"),
     (["--path-mode", "copy"], "checker.bmp"),
 ])
 def test_x_to_x_honours_the_path_mode(addon, capsys, textured_x, xdir, flags, written):
@@ -121,7 +120,7 @@ def test_x_to_x_honours_the_path_mode(addon, capsys, textured_x, xdir, flags, wr
     names = texture_names(addon, out / textured_x.name)
     assert names == [None, written.format(**{"in": textured_x.parent.as_posix()}), None]
     copied = (out / "checker.bmp").is_file()
-    assert copied == ("copy" in flags or "--copy-images" in flags)
+    assert copied == ("copy" in flags)
     if copied:
         assert (out / "checker.bmp").read_bytes() == (textured_x.parent / "checker.bmp").read_bytes()
 
@@ -129,7 +128,7 @@ def test_x_to_x_honours_the_path_mode(addon, capsys, textured_x, xdir, flags, wr
 def test_x_to_x_keeps_a_texture_it_cannot_find(addon, capsys, textured_x, xdir):
     (textured_x.parent / "checker.bmp").unlink()
     out = xdir / "out"
-    rc, _, err = run(addon, capsys, "--out-dir", out, "--copy-images", textured_x)
+    rc, _, err = run(addon, capsys, "--out-dir", out, "--path-mode", "copy", textured_x)
     assert rc == 0
     assert texture_names(addon, out / textured_x.name) == [None, "checker.bmp", None]
     (warning,) = [ln for ln in err if ln.startswith("warning")]

@@ -113,7 +113,7 @@ def test_failures_go_to_stderr_and_ok_lines_to_stdout(addon, pair, capsys, xdir)
     assert "bad.x" in failure.split(": ", 1)[1]  # the codec's own located message
 
 
-def test_path_mode_and_copy_images_flags(addon, clean_scene, capsys, xdir):
+def test_path_mode_flags(addon, clean_scene, capsys, xdir):
     import bpy
     from test_export_common import cube_object, principled
 
@@ -135,11 +135,10 @@ def test_path_mode_and_copy_images_flags(addon, clean_scene, capsys, xdir):
     assert not (xdir / "strip" / "t.png").exists()
     rc, _, _ = run(addon, capsys, "--out-dir", xdir / "rel", "--path-mode", "relative", blend)
     assert rc == 0 and texture(xdir / "rel" / "scene.x") == "../images/t.png"
-    for flag in (["--copy-images"], ["--path-mode", "copy"]):
-        out = xdir / flag[-1].strip("-")
-        rc, _, _ = run(addon, capsys, "--out-dir", out, *flag, blend)
-        assert rc == 0 and texture(out / "scene.x") == "t.png"
-        assert (out / "t.png").read_bytes() == (xdir / "images" / "t.png").read_bytes()
+    out = xdir / "copy"
+    rc, _, _ = run(addon, capsys, "--out-dir", out, "--path-mode", "copy", blend)
+    assert rc == 0 and texture(out / "scene.x") == "t.png"
+    assert (out / "t.png").read_bytes() == (xdir / "images" / "t.png").read_bytes()
 
 
 def test_many_warnings_of_one_file_are_cut_short(addon, capsys, corpus_dir, xdir):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_export_assimp import build_scene
+from test_export_assimp import gather_scene
 from test_export_common import export, mod
 
 ENCODINGS = [(f, s) for f in ("txt", "bin", "tzip", "bzip") for s in (32, 64)]
@@ -40,7 +40,7 @@ def assert_close(a, b, atol):
 
 @pytest.mark.parametrize(("fmt", "float_size"), ENCODINGS)
 def test_every_encoding_reads_back_the_same_model(addon, clean_scene, xdir, fmt, float_size):
-    build_scene()
+    gather_scene()
     reference = xdir / "ref.x"
     export(addon, reference, format="bin", float_size=64)
     path = xdir / f"s_{fmt}{float_size}.x"

@@ -82,7 +82,7 @@ def test_missing_image_keeps_the_imported_texture_name(addon, clean_scene, xdir)
     mat["x_texture_filename"] = "textures\\ghost.bmp"  # what the importer kept from the file
     ob.data.materials.append(mat)
     path = xdir / "kept.x"
-    result = export(addon, path, copy_images=True)
+    result = export(addon, path, path_mode="COPY")
     assert len(result.warnings) == 1 and "'/nowhere/ghost.bmp' is missing" in result.warnings[0]
     (m,) = read(addon, path).all_meshes()
     assert m.material_list.materials[0].texture_filename == "textures\\ghost.bmp"
@@ -230,7 +230,7 @@ def test_copied_images_with_one_name_do_not_collide(addon, clean_scene, xdir):
     ob.data.materials.append(principled("Blue", image=blue))
     out = xdir / "out"
     out.mkdir()
-    export(addon, out / "two.x", copy_images=True)
+    export(addon, out / "two.x", path_mode="COPY")
     (m,) = read(addon, out / "two.x").all_meshes()
     assert [mt.texture_filename for mt in m.material_list.materials] == ["skin.png", "skin_1.png"]
     assert (out / "skin.png").read_bytes() == (xdir / "a" / "skin.png").read_bytes()
@@ -252,7 +252,7 @@ def test_packed_image_without_a_file(addon, clean_scene, xdir):
     assert result.warnings == ["material 'Painted': image 'paint' is packed into the .blend and not on disk; "
                                "set Path Mode to Copy to write it beside the .x file"]
     assert os.listdir(out) == ["a.x"]
-    result = export(addon, out / "b.x", copy_images=True)
+    result = export(addon, out / "b.x", path_mode="COPY")
     assert result.warnings == []
     (m,) = read(addon, out / "b.x").all_meshes()
     assert m.material_list.materials[0].texture_filename == "paint.png"
@@ -268,12 +268,12 @@ def test_copy_images_keeps_an_identical_file_and_never_replaces_another(addon, c
     ob.data.materials.append(principled("Red", image=red))
     out = xdir / "out"
     out.mkdir()
-    assert export(addon, out / "a.x", copy_images=True).warnings == []
+    assert export(addon, out / "a.x", path_mode="COPY").warnings == []
     first = (out / "skin.png").stat()
-    assert export(addon, out / "a.x", copy_images=True).warnings == []  # same bytes: left alone
+    assert export(addon, out / "a.x", path_mode="COPY").warnings == []  # same bytes: left alone
     assert (out / "skin.png").stat().st_mtime_ns == first.st_mtime_ns
     (out / "skin.png").write_bytes(b"someone else's texture")
-    result = export(addon, out / "a.x", copy_images=True)
+    result = export(addon, out / "a.x", path_mode="COPY")
     assert result.warnings == [f"material 'Red': '{out / 'skin.png'}' is another file or an output, and is "
                                f"kept; the image '{xdir / 'src' / 'skin.png'}' is copied as 'skin_1.png'"]
     assert (out / "skin.png").read_bytes() == b"someone else's texture"

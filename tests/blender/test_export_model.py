@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The exporter's model: what a Blender scene becomes before the codec writes it.
 
-These tests need no writer: they call ``exporter.build_scene`` and check the model's
+These tests need no writer: they call ``exporter.gather_scene`` and check the model's
 numbers against the Blender data (file space: x, z, y with the default axes).
 """
 
@@ -17,7 +17,7 @@ QUAD = ([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [(0, 1, 2, 3)])
 
 def build(addon, path="/tmp/unused.x", **kw):
     exporter = mod(addon, "exporter")
-    model, b = exporter.build_scene(bpy.context, path, options(addon, **kw))
+    model, b = exporter.gather_scene(bpy.context, path, options(addon, **kw))
     return model, b
 
 

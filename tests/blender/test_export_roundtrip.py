@@ -205,7 +205,7 @@ def test_round_trip_copy_images(addon, clean_scene, xdir):
     out = xdir / "out"
     out.mkdir()
     path = out / "copied.x"
-    export(addon, path, copy_images=True)
+    export(addon, path, path_mode="COPY")
     assert (out / "red.png").read_bytes() == (xdir / "textures" / "red.png").read_bytes()
     assert b'"red.png";' in path.read_bytes()
     reimport(addon, path)

@@ -61,7 +61,7 @@ def test_written_back_entity_names_the_exported_model_and_the_users_changes(addo
     PrincipledBSDFWrapper(mat, is_readonly=False).base_color_texture.image = new_skin
     out = xdir / "out"
     out.mkdir()
-    export(addon, out / "soldier.x", write_fpe=True, copy_images=True)
+    export(addon, out / "soldier.x", write_fpe=True, path_mode="COPY")
     text = (out / "AI (Assault).fpe").read_bytes().decode("cp1252")
     expected = (ASSAULT.replace("model         = AI.X", "model         = soldier.x")
                 .replace("scale         = 80", "scale         = 100")

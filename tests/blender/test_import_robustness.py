@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import importlib
+
 import bpy
 import numpy as np
 from test_import_support import import_text, world
@@ -108,12 +110,12 @@ AnimationSet Move {{ Animation {{ {{ Box }} AnimationKey {{ 2; 2; 0;3;0,0,0;;, 4
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 7, 77
     before = datablock_names()
-    imp = importer(addon)
+    run = importlib.import_module(importer(addon).__name__ + ".run")
 
     def fail(context, objects):
         raise RuntimeError("late failure")
 
-    monkeypatch.setattr(imp, "_select", fail)
+    monkeypatch.setattr(run, "_select", fail)
     with pytest.raises(RuntimeError, match="late failure"):
         import_text(addon, xdir, body)
     assert (scene.frame_start, scene.frame_end) == (7, 77)

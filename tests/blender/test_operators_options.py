@@ -146,12 +146,11 @@ def test_path_mode(addon, clean_scene, xdir, mode, inside, outside):
         assert _texture(addon, out / "a.x") == expect.format(abs=str(image).replace("\\", "/"))
 
 
-@pytest.mark.parametrize("kw", [{"path_mode": "COPY"}, {"copy_images": True}])
-def test_path_mode_copy_and_the_old_copy_images_switch(addon, clean_scene, xdir, kw):
+def test_path_mode_copy(addon, clean_scene, xdir):
     _textured_cube(xdir / "images" / "outside.png", xdir)
     out = xdir / "out"
     out.mkdir()
-    assert export(out / "a.x", **kw) == {'FINISHED'}
+    assert export(out / "a.x", path_mode="COPY") == {'FINISHED'}
     assert _texture(addon, out / "a.x") == "outside.png"
     assert (out / "outside.png").read_bytes() == (xdir / "images" / "outside.png").read_bytes()
 

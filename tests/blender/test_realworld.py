@@ -160,7 +160,7 @@ def _custom_templates(doc, standard) -> dict:
 
 
 def _standard(addon) -> set:
-    return {n.lower() for n in mod(addon, "xfile_core.templates").standard_registry().names()}
+    return {n.lower() for n in mod(addon, "xfile_core.standard_templates").standard_registry().names()}
 
 
 def _compare_custom(addon, src, out):

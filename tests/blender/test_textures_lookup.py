@@ -113,18 +113,6 @@ def test_shift_jis_names_find_the_japanese_file(addon, clean_scene, xdir):
     assert len(not_found(result)) == 1 and "'ビル_看板.png'" in not_found(result)[0]
 
 
-def test_name_variants_decode_the_bytes_each_way(addon):
-    import importlib
-
-    textures = importlib.import_module(addon.__name__ + ".importer.textures")
-    as_latin1 = "bill_\x82R.jpg"  # what a one-byte-per-character codec gives for Shift-JIS bytes
-    assert textures.name_variants(as_latin1) == ["bill_３.jpg", "bill_‚R.jpg", as_latin1]
-    assert textures.name_variants("bill_３.jpg") == ["bill_３.jpg"]  # already decoded, no bytes left
-    # UTF-8 bytes: valid UTF-8 first; not valid Shift-JIS; Windows-1252 reads anything; then the string.
-    assert textures.name_variants("x", raw=b"\xe3\x83\x93.png") == ["ビ.png", "ãƒ“.png", "x"]
-    assert textures.name_variants("plain.bmp") == ["plain.bmp"]
-
-
 def test_user_search_folders(addon, clean_scene, xdir):
     library = xdir / "library"
     tex = save_image(library / "stone" / "Rock.png", "PNG")
@@ -285,7 +273,7 @@ def test_a_folder_of_luanti_models_walks_its_tree_once(addon, clean_scene, xdir,
 def textures_key(addon):
     import importlib
 
-    return importlib.import_module(addon.__name__ + ".importer.textures")._key
+    return importlib.import_module(addon.__name__ + ".common.texture_search")._key
 
 
 def image_files(addon):

@@ -51,7 +51,7 @@ def test_a_text_file_is_neither_an_image_nor_copied(addon, clean_scene, xdir, wa
         f"texture '{written}' names '{notes}', which is not an image file; using a placeholder"]
     out = xdir / "share"
     out.mkdir()
-    export_result = export(addon, out / "m.x", copy_images=True)
+    export_result = export(addon, out / "m.x", path_mode="COPY")
     assert files_in(out) == ["m.x"]
     assert SECRET not in (out / "m.x").read_bytes()
     assert any("is missing" in w for w in export_result.warnings)
@@ -80,7 +80,7 @@ def test_copy_images_refuses_a_file_that_is_not_an_image(addon, clean_scene, xdi
     ob.data.materials.append(principled("Paper", image=img))
     out = xdir / "out"
     out.mkdir()
-    result = export(addon, out / "box.x", copy_images=True)
+    result = export(addon, out / "box.x", path_mode="COPY")
     assert files_in(out) == ["box.x"]
     assert result.warnings == [f"material 'Paper': the file '{src}' of image '{name}' is not an image (its "
                                "bytes are no image format Blender reads); not copied"]
@@ -111,7 +111,7 @@ def test_a_real_image_outside_the_tree_is_imported_reported_and_copied(addon, cl
         f"1 texture file found outside the model's folder {model_dir}: {photo}"]
     out = xdir / "share"
     out.mkdir()
-    export_result = export(addon, out / "m.x", copy_images=True)
+    export_result = export(addon, out / "m.x", path_mode="COPY")
     assert export_result.warnings == []
     assert files_in(out) == ["m.x", "photo.png"]
     assert (out / "photo.png").read_bytes() == photo.read_bytes()

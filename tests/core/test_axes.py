@@ -1,0 +1,34 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""common.axes: where file coordinates meet Blender's (no bpy)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from io_scene_x.common import axes
+from io_scene_x.common.anim_math import affine_inverse
+
+
+def test_the_default_axes_put_file_y_up():
+    conv = axes.conversion("-Z", "Y")
+    np.testing.assert_array_equal(conv @ [1.0, 2.0, 3.0], [1.0, 3.0, 2.0])  # (x, y, z) -> (x, z, y)
+    assert axes.flips_winding(conv)
+
+
+def test_perpendicular_axes_only():
+    with pytest.raises(ValueError, match="not perpendicular"):
+        axes.axis_conversion("Y", "-Y")
+
+
+def test_batched_matrices_equal_one_by_one_and_invert():
+    rng = np.random.default_rng(7)
+    conv = axes.conversion("Y", "Z") * 2.5
+    mats = np.zeros((5, 4, 4))
+    mats[:, :3, :3] = rng.normal(size=(5, 3, 3))
+    mats[:, 3, :3] = rng.normal(size=(5, 3))
+    mats[:, 3, 3] = 1
+    batch = axes.matrix_to_blender(mats, conv)
+    for m, b in zip(mats, batch, strict=True):
+        np.testing.assert_allclose(b, axes.matrix_to_blender(m, conv), atol=1e-12)
+        np.testing.assert_allclose(affine_inverse(b), np.linalg.inv(b), atol=1e-9)
+    np.testing.assert_allclose(axes.matrix_from_blender(batch, conv), mats, atol=1e-12)
