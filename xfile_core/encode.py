@@ -13,14 +13,21 @@ from .header import Header
 from .model import (
     Animation,
     AnimationSet,
+    DeclData,
     EffectInstance,
     FaceList,
     Frame,
+    FVFData,
     Material,
     MaterialList,
     Mesh,
+    MeshNormals,
     PatchMesh,
     Scene,
+    SkinHeader,
+    SkinWeights,
+    VertexColors,
+    VertexDuplicationIndices,
 )
 from .standard_templates import standard_registry
 from .templates import TemplateRegistry
@@ -172,120 +179,24 @@ class Encoder:
         return self.mesh(mesh, name)
 
     def mesh(self, mesh: Mesh, name: str | None) -> DataObject:
+        """The Mesh object and its children, in the order D3DX's own writer puts them."""
         positions = np.asarray(mesh.positions, dtype=np.float64).reshape(-1, 3)
-        obj = DataObject(
-            "Mesh",
-            name=name,
-            members={
-                "nVertices": len(positions),
-                "vertices": Rows.uniform("Vector", positions),
-                "nFaces": len(mesh.faces),
-                "faces": rows_from_faces(mesh.faces),
-            },
+        members = {"nVertices": len(positions), "vertices": Rows.uniform("Vector", positions),
+                   "nFaces": len(mesh.faces), "faces": rows_from_faces(mesh.faces)}
+        optional = (
+            (mesh.normals, _mesh_normals),
+            (mesh.uvs, _texture_coords),
+            (mesh.vertex_colors, _vertex_colors),
+            (mesh.material_list, self.material_list),
+            (mesh.face_wraps, _face_wraps),
+            (mesh.duplication_indices, _duplication_indices),
+            (mesh.decl_data, _decl_data),
+            (mesh.fvf_data, _fvf_data),
+            (mesh.skin_header, _skin_header),
         )
-        kids = obj.children
-        if mesh.normals is not None:
-            vectors = np.asarray(mesh.normals.vectors, dtype=np.float64).reshape(-1, 3)
-            kids.append(
-                DataObject(
-                    "MeshNormals",
-                    members={
-                        "nNormals": len(vectors),
-                        "normals": Rows.uniform("Vector", vectors),
-                        "nFaceNormals": len(mesh.normals.faces),
-                        "faceNormals": rows_from_faces(mesh.normals.faces),
-                    },
-                )
-            )
-        if mesh.uvs is not None:
-            uvs = np.asarray(mesh.uvs, dtype=np.float64).reshape(-1, 2)
-            kids.append(
-                _counted_rows("MeshTextureCoords", "nTextureCoords", "textureCoords", "Coords2d", uvs)
-            )
-        if mesh.vertex_colors is not None:
-            vc = mesh.vertex_colors
-            table = np.column_stack(
-                [
-                    np.asarray(vc.indices, dtype=np.float64),
-                    np.asarray(vc.colors, dtype=np.float64).reshape(-1, 4),
-                ]
-            )
-            kids.append(
-                _counted_rows("MeshVertexColors", "nVertexColors", "vertexColors", "IndexedColor", table)
-            )
-        if mesh.material_list is not None:
-            kids.append(self.material_list(mesh.material_list))
-        if mesh.face_wraps is not None:
-            wraps = np.asarray(mesh.face_wraps, dtype=np.int64).reshape(-1, 2)
-            kids.append(
-                _counted_rows("MeshFaceWraps", "nFaceWrapValues", "faceWrapValues", "Boolean2d", wraps)
-            )
-        if mesh.duplication_indices is not None:
-            dup = mesh.duplication_indices
-            kids.append(
-                DataObject(
-                    "VertexDuplicationIndices",
-                    members={
-                        "nIndices": len(dup.indices),
-                        "nOriginalVertices": int(dup.n_original),
-                        "indices": np.asarray(dup.indices, dtype=np.int64),
-                    },
-                )
-            )
-        if mesh.decl_data is not None:
-            decl = mesh.decl_data
-            elements = np.asarray(
-                [[e.type, e.method, e.usage, e.usage_index] for e in decl.elements], dtype=np.int64
-            ).reshape(-1, 4)
-            kids.append(
-                DataObject(
-                    "DeclData",
-                    members={
-                        "nElements": len(elements),
-                        "Elements": Rows.uniform("VertexElement", elements),
-                        "nDWords": len(decl.data),
-                        "data": np.asarray(decl.data, dtype=np.int64),
-                    },
-                )
-            )
-        if mesh.fvf_data is not None:
-            kids.append(
-                DataObject(
-                    "FVFData",
-                    members={
-                        "dwFVF": int(mesh.fvf_data.fvf),
-                        "nDWords": len(mesh.fvf_data.data),
-                        "data": np.asarray(mesh.fvf_data.data, dtype=np.int64),
-                    },
-                )
-            )
-        if mesh.skin_header is not None:
-            h = mesh.skin_header
-            kids.append(
-                DataObject(
-                    "XSkinMeshHeader",
-                    members={
-                        "nMaxSkinWeightsPerVertex": int(h.max_weights_per_vertex),
-                        "nMaxSkinWeightsPerFace": int(h.max_weights_per_face),
-                        "nBones": int(h.n_bones),
-                    },
-                )
-            )
-        for sw in mesh.skin_weights:
-            kids.append(
-                DataObject(
-                    "SkinWeights",
-                    members={
-                        "transformNodeName": sw.bone,
-                        "nWeights": len(sw.indices),
-                        "vertexIndices": np.asarray(sw.indices, dtype=np.int64),
-                        "weights": np.asarray(sw.weights, dtype=np.float64),
-                        "matrixOffset": _matrix(sw.offset),
-                    },
-                )
-            )
-        kids.extend(mesh.extras)
-        return obj
+        children = [child(value) for value, child in optional if value is not None]
+        children += [_skin_weights(sw) for sw in mesh.skin_weights]
+        return DataObject("Mesh", name=name, members=members, children=[*children, *mesh.extras])
 
     def material_list(self, mlist: MaterialList) -> DataObject:
         obj = DataObject(
@@ -417,3 +328,59 @@ _STANDARD_NAMES = frozenset(t.lower() for t in standard_registry().names())
 def encode_scene(scene: Scene) -> Document:
     """Build the tree the writer serializes from a typed scene."""
     return Encoder(scene).encode()
+
+
+# -- a Mesh's children, one template each ------------------------------------------------------
+def _mesh_normals(normals: MeshNormals) -> DataObject:
+    vectors = np.asarray(normals.vectors, dtype=np.float64).reshape(-1, 3)
+    return DataObject("MeshNormals", members={
+        "nNormals": len(vectors), "normals": Rows.uniform("Vector", vectors),
+        "nFaceNormals": len(normals.faces), "faceNormals": rows_from_faces(normals.faces)})
+
+
+def _texture_coords(uvs: np.ndarray) -> DataObject:
+    table = np.asarray(uvs, dtype=np.float64).reshape(-1, 2)
+    return _counted_rows("MeshTextureCoords", "nTextureCoords", "textureCoords", "Coords2d", table)
+
+
+def _vertex_colors(vc: VertexColors) -> DataObject:
+    table = np.column_stack([np.asarray(vc.indices, dtype=np.float64),
+                             np.asarray(vc.colors, dtype=np.float64).reshape(-1, 4)])
+    return _counted_rows("MeshVertexColors", "nVertexColors", "vertexColors", "IndexedColor", table)
+
+
+def _face_wraps(wraps: np.ndarray) -> DataObject:
+    table = np.asarray(wraps, dtype=np.int64).reshape(-1, 2)
+    return _counted_rows("MeshFaceWraps", "nFaceWrapValues", "faceWrapValues", "Boolean2d", table)
+
+
+def _duplication_indices(dup: VertexDuplicationIndices) -> DataObject:
+    return DataObject("VertexDuplicationIndices", members={
+        "nIndices": len(dup.indices), "nOriginalVertices": int(dup.n_original),
+        "indices": np.asarray(dup.indices, dtype=np.int64)})
+
+
+def _decl_data(decl: DeclData) -> DataObject:
+    elements = np.asarray([[e.type, e.method, e.usage, e.usage_index] for e in decl.elements],
+                          dtype=np.int64).reshape(-1, 4)
+    return DataObject("DeclData", members={
+        "nElements": len(elements), "Elements": Rows.uniform("VertexElement", elements),
+        "nDWords": len(decl.data), "data": np.asarray(decl.data, dtype=np.int64)})
+
+
+def _fvf_data(fvf: FVFData) -> DataObject:
+    return DataObject("FVFData", members={
+        "dwFVF": int(fvf.fvf), "nDWords": len(fvf.data), "data": np.asarray(fvf.data, dtype=np.int64)})
+
+
+def _skin_header(h: SkinHeader) -> DataObject:
+    return DataObject("XSkinMeshHeader", members={
+        "nMaxSkinWeightsPerVertex": int(h.max_weights_per_vertex),
+        "nMaxSkinWeightsPerFace": int(h.max_weights_per_face), "nBones": int(h.n_bones)})
+
+
+def _skin_weights(sw: SkinWeights) -> DataObject:
+    return DataObject("SkinWeights", members={
+        "transformNodeName": sw.bone, "nWeights": len(sw.indices),
+        "vertexIndices": np.asarray(sw.indices, dtype=np.int64),
+        "weights": np.asarray(sw.weights, dtype=np.float64), "matrixOffset": _matrix(sw.offset)})
