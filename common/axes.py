@@ -46,14 +46,31 @@ def embed(conv: np.ndarray) -> np.ndarray:
     return out
 
 
+_EMBEDDED: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _embedded(conv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(C, C⁻¹) of ``conv``, computed once per conversion: LAPACK's inverse costs 0.1-0.4 ms a
+    call on a busy machine, and an import converts one matrix per frame (481 in mak_running.x)."""
+    key = np.asarray(conv, dtype=np.float64).tobytes()
+    found = _EMBEDDED.get(key)
+    if found is None:
+        c4 = embed(conv)
+        found = (c4, np.linalg.inv(c4))
+        if len(_EMBEDDED) > 64:
+            _EMBEDDED.clear()
+        _EMBEDDED[key] = found
+    return found
+
+
 def matrix_to_blender(file_matrix: np.ndarray, conv: np.ndarray) -> np.ndarray:
     """File (row-vector) transforms, (4, 4) or (..., 4, 4), as Blender (column-vector) 4x4s in
     converted space; ``conv`` may hold the global scale."""
-    c4 = embed(conv)
-    return c4 @ np.swapaxes(np.asarray(file_matrix, dtype=np.float64), -1, -2) @ np.linalg.inv(c4)
+    c4, c4_inv = _embedded(conv)
+    return c4 @ np.swapaxes(np.asarray(file_matrix, dtype=np.float64), -1, -2) @ c4_inv
 
 
 def matrix_from_blender(blender_matrix: np.ndarray, conv: np.ndarray) -> np.ndarray:
     """The inverse of :func:`matrix_to_blender`."""
-    c4 = embed(conv)
-    return np.swapaxes(np.linalg.inv(c4) @ np.asarray(blender_matrix, dtype=np.float64) @ c4, -1, -2)
+    c4, c4_inv = _embedded(conv)
+    return np.swapaxes(c4_inv @ np.asarray(blender_matrix, dtype=np.float64) @ c4, -1, -2)

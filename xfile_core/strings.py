@@ -16,6 +16,8 @@ import codecs
 import copy
 import re
 
+import numpy as np
+
 from .errors import XFileError
 
 # Option values (the importer's and exporter's enum, the CLI's --encoding).
@@ -42,7 +44,6 @@ _LABELS = {"utf-8": "UTF-8", "shift-jis": "Shift-JIS", "windows-1252": "Windows-
 _PAIR = rb"[\x81-\x9f\xe0-\xfc][\x40-\x7e\x80-\xfc]"
 NAME_BYTES = rb"(?:[A-Za-z0-9_]|" + _PAIR + rb"|[\x80-\xff])(?:[A-Za-z0-9_\-.]|" + _PAIR + rb"|[\x80-\xff])*"
 SINGLE_BYTE_NAME_BYTES = rb"(?:[A-Za-z0-9_]|[\x80-\xff])(?:[A-Za-z0-9_\-.]|[\x80-\xff])*"
-_HIGH_RUN = re.compile(rb"[\x80-\xff]+")
 # The bytes a text number is made of: a word that starts with a digit is read as a number up
 # to the first other byte, and as a name only when that byte can continue a name ('3dsBox',
 # '02_-_Default', '3号機'; not '12', '1e5' or '1-2').
@@ -80,10 +81,9 @@ def shift_jis_pairs(data: bytes, encoding: str) -> bool:
     # What the line holds before each run, kept from run to run: one look back to the line
     # start per run would make a long line of such runs quadratic.
     line_start, seen, comment, quotes = 0, 0, False, 0
-    for m in _HIGH_RUN.finditer(data):
-        if is_utf8(m.group()):
+    for at, end in _high_runs(data):
+        if is_utf8(data[at:end]):
             continue
-        at = m.start()
         newline = data.rfind(b"\n", seen, at)
         if newline >= 0:
             line_start, seen, comment, quotes = newline + 1, newline + 1, False, 0
@@ -96,6 +96,18 @@ def shift_jis_pairs(data: bytes, encoding: str) -> bool:
             continue  # in a comment, or inside a string
         return True
     return False
+
+
+def _high_runs(data: bytes) -> list[tuple[int, int]]:
+    """(start, end) of each run of bytes >= 0x80: one numpy pass, where a regular expression
+    scanning a mostly ASCII file costs ~10 ms a megabyte."""
+    at = np.flatnonzero(np.frombuffer(data, dtype=np.uint8) >= 0x80)
+    if not len(at):
+        return []
+    cut = np.flatnonzero(np.diff(at) != 1) + 1
+    starts = at[np.concatenate([[0], cut])]
+    ends = at[np.concatenate([cut - 1, [len(at) - 1]])] + 1
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
 
 
 def _latin1_fallback(exc: UnicodeDecodeError):
