@@ -136,6 +136,7 @@ class TextureFinder:
     extra_folders: tuple[str, ...] = ()
     _listings: dict[str, dict[str, str]] = field(default_factory=dict, repr=False)
     _dirs: dict[str, bool] = field(default_factory=dict, repr=False)
+    _found: dict[tuple, Found | None] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         self.x_dir = os.path.abspath(self.x_dir)
@@ -273,12 +274,20 @@ class TextureFinder:
 
         ``substitute``: also accept the name with another image extension (for images only)."""
         names = variants or [name]
+        key = (tuple(names), substitute)
+        if key in self._found:  # materials often share a texture: one search per name and import
+            return self._found[key]
+        found = None
         for other_ext in (False, True) if substitute else (False,):
             for n in names:
                 hit = self._find_one(n, other_ext)
                 if hit:
-                    return Found(hit, other_ext)
-        return None
+                    found = Found(hit, other_ext)
+                    break
+            if found:
+                break
+        self._found[key] = found
+        return found
 
     def is_outside(self, path: str) -> bool:
         """True for a file neither below the model's folder nor below a user-given search folder."""

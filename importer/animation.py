@@ -53,8 +53,8 @@ if TYPE_CHECKING:
 # --- bpy-free math (the shared part is anim_math) -------------------------------------------
 
 
-def _key_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], list[str]]:
-    """The Animation's keys by type (scale, rotation, position), sorted by time, plus notes."""
+def _raw_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], list[str]]:
+    """The Animation's keys by file key type (matrix keys not yet split), sorted by time, plus notes."""
     notes: list[str] = []
     by_type: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for key in anim.keys:
@@ -79,39 +79,84 @@ def _key_tracks(anim: Animation) -> tuple[dict[int, tuple[np.ndarray, np.ndarray
             order = np.argsort(times, kind="stable")
             times, values = times[order], values[order]
         by_type[kt] = (times, values)
-    if KEY_MATRIX in by_type:
-        if len(by_type) > 1:
-            notes.append("an Animation mixes matrix keys with other keys; the matrix keys win")
-        # D3DX turns matrix keys into scale/rotation/position keys too; so do we.
-        mtimes, mvalues = by_type[KEY_MATRIX]
-        s, q, t = decompose_rows(mvalues.reshape(-1, 4, 4))
-        by_type = {KEY_SCALE: (mtimes, s), KEY_ROTATION: (mtimes, q), KEY_POSITION: (mtimes, t)}
-    if KEY_ROTATION in by_type:
-        t, q = by_type[KEY_ROTATION]
-        norm = np.linalg.norm(q, axis=1, keepdims=True)
-        zero = ~(norm[:, 0] > 1e-12)  # also catches NaN
-        if zero.any():
-            notes.append(f"{int(zero.sum())} rotation keys are zero quaternions; read as no rotation")
-            q = np.where(zero[:, None], np.array([1.0, 0.0, 0.0, 0.0]), q)
-            norm = np.where(zero[:, None], 1.0, norm)
-        by_type[KEY_ROTATION] = (t, q / norm)
     return by_type, notes
 
 
-def _interp(tracks: list[tuple[np.ndarray, np.ndarray]], times: np.ndarray, rotation: bool) -> np.ndarray:
-    """Key tracks (times (k_i,), values (k_i, w)) of m animations, each sampled at ``times``
-    (held before the first and after the last key): (m, n, w). One searchsorted for all: the
-    tracks are laid end to end, each shifted past the one before."""
-    m = len(tracks)
+_KeyTracks = tuple[dict[int, tuple[np.ndarray, np.ndarray]], list[str]]  # keys by type, notes
+
+
+def _key_tracks_all(anims: list[Animation]) -> list[_KeyTracks]:
+    """Each Animation's keys by type (scale, rotation, position), sorted by time, plus notes; the
+    numpy work done once for all of a set's Animations:
+    matrix keys are split (as D3DX does) and rotation keys normalized in one call each, where a
+    call per Animation cost more than the arithmetic on files of many short tracks."""
+    tracks = [_raw_tracks(anim) for anim in anims]
+    matrices = [(by_type, notes) for by_type, notes in tracks if KEY_MATRIX in by_type]
+    if matrices:
+        lens = [len(by_type[KEY_MATRIX][0]) for by_type, _ in matrices]
+        stacked = np.concatenate([by_type[KEY_MATRIX][1] for by_type, _ in matrices]).reshape(-1, 4, 4)
+        s_all, q_all, t_all = decompose_rows(stacked)
+        at = 0
+        for (by_type, notes), n in zip(matrices, lens, strict=True):
+            if len(by_type) > 1:
+                notes.append("an Animation mixes matrix keys with other keys; the matrix keys win")
+            mtimes = by_type[KEY_MATRIX][0]
+            by_type.clear()
+            by_type.update({KEY_SCALE: (mtimes, s_all[at:at + n]), KEY_ROTATION: (mtimes, q_all[at:at + n]),
+                            KEY_POSITION: (mtimes, t_all[at:at + n])})
+            at += n
+    rotations = [(by_type, notes) for by_type, notes in tracks if KEY_ROTATION in by_type]
+    if rotations:
+        lens = [len(by_type[KEY_ROTATION][0]) for by_type, _ in rotations]
+        q_all = np.concatenate([by_type[KEY_ROTATION][1] for by_type, _ in rotations])
+        norm = np.linalg.norm(q_all, axis=1, keepdims=True)
+        zero = ~(norm[:, 0] > 1e-12)  # also catches NaN
+        if zero.any():
+            q_all = np.where(zero[:, None], np.array([1.0, 0.0, 0.0, 0.0]), q_all)
+            norm = np.where(zero[:, None], 1.0, norm)
+        q_all = q_all / norm
+        ends = np.cumsum(lens)
+        zeros = (np.add.reduceat(zero.astype(np.int64), ends - np.asarray(lens)) if zero.any()
+                 else np.zeros(len(lens), np.int64))
+        for (by_type, notes), end, n, z in zip(rotations, ends.tolist(), lens, zeros.tolist(), strict=True):
+            if z:
+                notes.append(f"{int(z)} rotation keys are zero quaternions; read as no rotation")
+            by_type[KEY_ROTATION] = (by_type[KEY_ROTATION][0], q_all[end - n:end])
+    return tracks
+
+
+@dataclass
+class _Stack:
+    """The key tracks (times (k_i,), values (k_i, w)) of m animations of one key type, laid end
+    to end once per batch: every sampling of the batch reuses them."""
+
+    times: np.ndarray  # (sum k_i,) each track's own times, not yet shifted apart
+    values: np.ndarray  # (sum k_i, w)
+    lens: np.ndarray
+    starts: np.ndarray
+    ends: np.ndarray
+    lo: float
+    hi: float
+
+
+def _stack(tracks: list[tuple[np.ndarray, np.ndarray]]) -> _Stack:
     lens = np.array([len(t) for t, _ in tracks])
     ends = np.cumsum(lens) - 1
-    starts = ends - lens + 1
-    lo = min(float(t[0]) for t, _ in tracks)
-    hi = max(float(t[-1]) for t, _ in tracks)
+    return _Stack(np.concatenate([t for t, _ in tracks]), np.concatenate([v for _, v in tracks]), lens,
+                  ends - lens + 1, ends, min(float(t[0]) for t, _ in tracks),
+                  max(float(t[-1]) for t, _ in tracks))
+
+
+def _interp(stack: _Stack, times: np.ndarray, rotation: bool) -> np.ndarray:
+    """The m tracks of ``stack`` each sampled at ``times`` (held before the first and after the
+    last key): (m, n, w). One searchsorted for all: each track is shifted past the one before."""
+    m = len(stack.lens)
+    lo, hi = stack.lo, stack.hi
     shift = (max(hi, float(times.max(initial=hi))) - min(lo, float(times.min(initial=lo))) + 1.0) * 2.0
     offsets = np.arange(m) * shift
-    flat_t = np.concatenate([t + offsets[k] for k, (t, _) in enumerate(tracks)])
-    flat_v = np.concatenate([v for _, v in tracks])
+    flat_t = stack.times + np.repeat(offsets, stack.lens)
+    flat_v = stack.values
+    starts, ends = stack.starts, stack.ends
     q = times[None, :] + offsets[:, None]
     i = np.clip(np.searchsorted(flat_t, q, side="right") - 1, starts[:, None], ends[:, None])
     j = np.minimum(i + 1, ends[:, None])
@@ -123,25 +168,32 @@ def _interp(tracks: list[tuple[np.ndarray, np.ndarray]], times: np.ndarray, rota
     return a * (1 - f)[..., None] + b * f[..., None]
 
 
-def _group_locals(rep: dict, tracks: list[dict], rests: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Local row-vector matrices (m, n, 4, 4) at ``times`` (ticks) of m animations with the
-    key types of ``rep`` (each its own key times): scale and position linear, rotation by
-    slerp (D3DX, Irrlicht), components without keys taken from the rest matrices (m, 4, 4)."""
-    m, n = len(tracks), len(times)
-    rs, rq, rt = decompose_rows(rests)
-    parts = {}
-    for kt, rest_part, rot in ((KEY_SCALE, rs, False), (KEY_ROTATION, rq, True),
-                               (KEY_POSITION, rt, False)):
-        if kt in rep:
-            parts[kt] = _interp([tr[kt] for tr in tracks], times, rot)
-        else:
-            parts[kt] = np.broadcast_to(rest_part[:, None, :], (m, n, rest_part.shape[1]))
-    mats = np.zeros((m, n, 4, 4))
-    rot = quat_to_matrix(parts[KEY_ROTATION].reshape(-1, 4)).reshape(m, n, 3, 3)
-    mats[:, :, :3, :3] = parts[KEY_SCALE][..., :, None] * rot
-    mats[:, :, 3, :3] = parts[KEY_POSITION]
-    mats[:, :, 3, 3] = 1.0
-    return mats
+class _Locals:
+    """Local row-vector matrices of m animations with the key types of ``rep`` (each its own key
+    times): scale and position linear, rotation by slerp (D3DX, Irrlicht), components without
+    keys taken from the rest matrices (m, 4, 4). The tracks are stacked once, at creation."""
+
+    def __init__(self, rep: dict, tracks: list[dict], rests: np.ndarray) -> None:
+        self.m = len(tracks)
+        rs, rq, rt = decompose_rows(rests)
+        self.parts: list[tuple[_Stack | None, np.ndarray, bool]] = []
+        for kt, rest_part, rot in ((KEY_SCALE, rs, False), (KEY_ROTATION, rq, True),
+                                   (KEY_POSITION, rt, False)):
+            self.parts.append((_stack([tr[kt] for tr in tracks]) if kt in rep else None, rest_part, rot))
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """(m, n, 4, 4) at ``times`` (ticks)."""
+        m, n = self.m, len(times)
+        scale, quat, pos = (
+            _interp(stack, times, rot) if stack is not None
+            else np.broadcast_to(rest_part[:, None, :], (m, n, rest_part.shape[1]))
+            for stack, rest_part, rot in self.parts)
+        mats = np.zeros((m, n, 4, 4))
+        rot = quat_to_matrix(quat.reshape(-1, 4)).reshape(m, n, 3, 3)
+        mats[:, :, :3, :3] = scale[..., :, None] * rot
+        mats[:, :, 3, :3] = pos
+        mats[:, :, 3, 3] = 1.0
+        return mats
 
 
 def _rest(matrix: np.ndarray | None) -> np.ndarray:
@@ -153,7 +205,7 @@ def group_animations(items: list[tuple[Animation, np.ndarray | None]]):
     per item). Animations with the same key types over the same span form one batch, sampled
     at the union of their key times (the times a member lacks become added keys): one batch
     per set for most files, where per-animation key times made 25 batches of miko.X."""
-    tracks = [_key_tracks(anim) for anim, _ in items]
+    tracks = _key_tracks_all([anim for anim, _ in items])
     groups: dict[tuple, list[int]] = {}
     own: list[np.ndarray | None] = [None] * len(items)
     for idx, (by_type, _notes) in enumerate(tracks):
@@ -217,29 +269,61 @@ def _similarity(lin: np.ndarray) -> np.ndarray:
 
 
 def arcs_decide(lefts: np.ndarray, rights: np.ndarray, rep: dict, tracks: list[dict], size: float,
-                tol: float) -> float | None:
-    """The largest quaternion arc per piece when the bases ``left · M(t) · right`` of a group can
-    only stray through nlerp (left a similarity, right a rotation without translation, scale
-    constant or uniform: then Blender's lerped location and scale are the engines' exactly, and
-    its rotation differs by ~0.045 phi^3 (Frobenius, per unit) for an arc phi); None otherwise,
-    when probes between keys decide."""
-    if not (_similarity(lefts[:, :3, :3]).all() and _similarity(rights[:, :3, :3]).all()):
-        return None
-    if np.abs(rights[:, :3, 3]).max(initial=0.0) * 2 > tol * 1e-2:
-        return None
-    scale = 1.0
+                tol: float) -> list[float | None]:
+    """Per member (row of ``lefts``/``rights``, entry of ``tracks``): the largest quaternion arc
+    per piece when its bases ``left · M(t) · right`` can only stray through nlerp (left a
+    similarity, right a rotation without translation, scale constant or uniform: then Blender's
+    lerped location and scale are the engines' exactly, and its rotation differs by ~0.045 phi^3
+    (Frobenius, per unit) for an arc phi); None otherwise, when probes between keys decide.
+    Decided for all members at once (a few numpy calls, not a few per member)."""
+    ok = _similarity(lefts[:, :3, :3]) & _similarity(rights[:, :3, :3])
+    ok &= ~(np.abs(rights[:, :3, 3]).max(axis=1, initial=0.0) * 2 > tol * 1e-2)
+    scale = np.ones(len(lefts))
     if KEY_SCALE in rep:
-        for tr in tracks:
-            values = tr[KEY_SCALE][1]  # (k, 3)
-            # Float32 files (and matrix keys split into scales) leave ~1e-7 of noise: far below tol.
-            big = max(1.0, float(np.abs(values).max()))
-            constant = np.ptp(values, axis=0).max(initial=0.0) <= 1e-5 * big
-            uniform = np.ptp(values, axis=1).max(initial=0.0) <= 1e-5 * big
-            if not (constant or uniform):
-                return None
-            scale = max(scale, big)
-    lin = np.linalg.norm(lefts[:, :3, :3], axis=-1).max() * np.linalg.norm(rights[:, :3, :3], axis=-1).max()
-    return float((tol / (0.0453 * scale * lin * size)) ** (1 / 3))
+        values = [tr[KEY_SCALE][1] for tr in tracks]  # (k_i, 3) each
+        starts = np.cumsum([0] + [len(v) for v in values[:-1]])
+        flat = np.concatenate(values)
+        # Float32 files (and matrix keys split into scales) leave ~1e-7 of noise: far below tol.
+        big = np.maximum(1.0, np.maximum.reduceat(np.abs(flat).max(axis=1), starts))
+        spread = (np.maximum.reduceat(flat, starts) - np.minimum.reduceat(flat, starts)).max(axis=1)
+        constant = spread <= 1e-5 * big
+        uniform = np.maximum.reduceat(np.ptp(flat, axis=1), starts) <= 1e-5 * big
+        ok &= constant | uniform
+        scale = big
+    lin = (np.linalg.norm(lefts[:, :3, :3], axis=-1).max(axis=1)
+           * np.linalg.norm(rights[:, :3, :3], axis=-1).max(axis=1))
+    return [float((tol / (0.0453 * float(sc) * float(li) * size)) ** (1 / 3)) if good else None
+            for good, sc, li in zip(ok.tolist(), scale.tolist(), lin.tolist(), strict=True)]
+
+
+class _Sampled:
+    """Location, raw quaternion and scale channels of m bases at the times evaluated so far, so
+    that adding keys between them evaluates only the new times."""
+
+    def __init__(self, basis_at) -> None:
+        self.basis_at = basis_at
+        self.times = np.zeros(0)
+        self.parts: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def at(self, dense: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(loc, quat, scale) at ``dense`` (sorted), each (m, n, w); quaternions sign-continuous."""
+        pos = np.minimum(np.searchsorted(self.times, dense), max(len(self.times) - 1, 0))
+        known = (self.times[pos] == dense) if len(self.times) else np.zeros(len(dense), bool)
+        new_t = dense[~known]
+        if len(new_t):
+            basis = self.basis_at(new_t)
+            m, k = basis.shape[:2]
+            new = [a.reshape(m, k, -1) for a in anim_math.split_columns(basis.reshape(-1, 4, 4))]
+            times = np.concatenate([self.times, new_t])
+            order = np.argsort(times, kind="stable")
+            self.times = times[order]
+            self.parts = tuple(new_p if self.parts is None else np.concatenate([old, new_p], axis=1)[:, order]
+                               for old, new_p in zip(self.parts or new, new, strict=True))
+        idx = np.searchsorted(self.times, dense)
+        loc, quat, scale = (p[:, idx] for p in self.parts)
+        m, n = quat.shape[:2]
+        quat = make_continuous(quat.reshape(-1, 4), np.arange(0, m * n, n)).reshape(m, n, 4)
+        return loc, quat, scale
 
 
 def densified_channels(basis_at, times: np.ndarray, size: float, tol: float, arc_max: float | None = None):
@@ -250,12 +334,11 @@ def densified_channels(basis_at, times: np.ndarray, size: float, tol: float, arc
     (dense times, added mask, loc, quat, scale)."""
     pieces = np.ones(max(len(times) - 1, 0), dtype=np.int64)
     seeded = False
+    sampled = _Sampled(basis_at)
     while True:
         dense, added, owner = _dense_times(times, pieces)
-        basis = basis_at(dense)
-        m, n = basis.shape[:2]
-        loc, quat, scale = split_basis(basis.reshape(-1, 4, 4), np.arange(0, m * n, n))
-        loc, quat, scale = (a.reshape(m, n, -1) for a in (loc, quat, scale))
+        loc, quat, scale = sampled.at(dense)
+        m, n = quat.shape[:2]
         if n < 2:
             return dense, added, loc, quat, scale
         if not seeded:
@@ -276,12 +359,6 @@ def densified_channels(basis_at, times: np.ndarray, size: float, tol: float, arc
         if not len(bad):
             return dense, added, loc, quat, scale
         pieces[bad] = np.minimum(pieces[bad] * 2, _MAX_SPLIT)
-
-
-def split_basis(m: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Blender column-vector matrices (n, 4, 4) = T · R · S as location, quaternion, scale."""
-    loc, quat, scale = anim_math.split_columns(m)
-    return loc, make_continuous(quat, starts), scale
 
 
 # --- Blender ---------------------------------------------------------------------------------
@@ -345,39 +422,46 @@ def model_size(build: ImportBuild) -> float:
     return (size if size > 0 else 1.0) * float(build.options.global_scale)
 
 
-def _fill_fcurve(new_fcurve: compat.NewFCurve, path: str, index: int, group: str, ch: _Channel,
-                 values: np.ndarray, keep_all: bool = False) -> None:
-    fc = new_fcurve(path, index, group)
-    frames, added = ch.frames, ch.added
-    if not keep_all and len(values) > 1 and np.ptp(values) <= 1e-7 * max(1.0, float(np.abs(values).max())):
-        # A channel that never changes (most scales, many locations) needs one key, not hundreds.
-        frames, values, added = frames[:1], values[:1], added[:1]
-    n = len(frames)
-    co = np.empty(2 * n, dtype=np.float32)
-    co[0::2] = frames
-    co[1::2] = values
-    kp = fc.keyframe_points
-    kp.add(n)
-    kp.foreach_set("co", co)
-    # Linear keys need no handles (fc.update computes them: a third of this pass); Blender
-    # recomputes them when a key is edited or switched to Bezier.
-    kp.foreach_set("interpolation", np.full(n, keyframes.LINEAR, dtype=np.int8))
-    if added.any():
-        kp.foreach_set("type", np.where(added, keyframes.GENERATED, 0).astype(np.int8))
-    if ch.cyclic:
-        fc.modifiers.new("CYCLES")
+_CHANNEL_PATHS = [("location", i) for i in range(3)] + [("rotation_quaternion", i) for i in range(4)] \
+    + [("scale", i) for i in range(3)]
+
+
+def _write_channel(new_fcurve: compat.NewFCurve, ch: _Channel) -> None:
+    """The ten F-curves of one bone or object: what is decided per key (constant columns, the
+    keys' co, interpolation and type arrays) is computed once for all ten, leaving Blender's
+    calls per F-curve."""
+    values = np.concatenate([ch.loc, ch.quat, ch.scale], axis=1)  # (n, 10)
+    n = len(values)
+    big = np.maximum(1.0, np.abs(values).max(axis=0)) if n else np.ones(10)
+    # A channel that never changes (most scales, many locations) needs one key, not hundreds.
+    constant = (np.ptp(values, axis=0) <= 1e-7 * big) if n else np.ones(10, bool)
+    # A bone whose every channel is constant keeps the file's key times in one channel,
+    # so that the export writes them again.
+    keep_first = bool(constant.all())
+    co = np.empty((10, n, 2), dtype=np.float32)
+    co[:, :, 0] = ch.frames
+    co[:, :, 1] = values.T
+    linear = np.full(n, keyframes.LINEAR, dtype=np.int8)
+    kinds = np.where(ch.added, keyframes.GENERATED, 0).astype(np.int8)
+    any_added = bool(ch.added.any())
+    for k, (path, index) in enumerate(_CHANNEL_PATHS):
+        fc = new_fcurve(ch.prefix + path, index, ch.group)
+        count = 1 if n > 1 and constant[k] and not (keep_first and k == 0) else n
+        kp = fc.keyframe_points
+        kp.add(count)
+        kp.foreach_set("co", co[k, :count].ravel())
+        # Linear keys need no handles (fc.update computes them: a third of this pass); Blender
+        # recomputes them when a key is edited or switched to Bezier.
+        kp.foreach_set("interpolation", linear[:count])
+        if any_added and (count == n or bool(ch.added[0])):
+            kp.foreach_set("type", kinds[:count])
+        if ch.cyclic:
+            fc.modifiers.new("CYCLES")
 
 
 def _write_track(new_fcurve: compat.NewFCurve, track: _Track) -> None:
     for ch in track.channels:
-        values = [(ch.prefix + "location", i, ch.loc[:, i]) for i in range(3)]
-        values += [(ch.prefix + "rotation_quaternion", i, ch.quat[:, i]) for i in range(4)]
-        values += [(ch.prefix + "scale", i, ch.scale[:, i]) for i in range(3)]
-        # A bone whose every channel is constant keeps the file's key times in one channel,
-        # so that the export writes them again.
-        constant = all(np.ptp(v) <= 1e-7 * max(1.0, float(np.abs(v).max())) for _, _, v in values)
-        for k, (path, i, v) in enumerate(values):
-            _fill_fcurve(new_fcurve, path, i, ch.group, ch, v, keep_all=constant and k == 0)
+        _write_channel(new_fcurve, ch)
 
 
 def _set_scene_rate(build: ImportBuild, base: timebase.KeyTimeUnit) -> tuple[float, str]:
@@ -415,7 +499,56 @@ def build_actions(build: ImportBuild) -> list[bpy.types.Action]:
         raise
 
 
-def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
+@dataclass
+class _Pass:
+    """What every AnimationSet of one import shares: the time base, the conversion's factors,
+    the tolerance, and which frames are bones, objects or skinned meshes."""
+
+    build: ImportBuild
+    base: timebase.KeyTimeUnit
+    rate: float  # frames per tick
+    size: float  # the model's size (Blender units)
+    tol: float  # the motion tolerance between keys, in Blender units
+    c4: np.ndarray
+    c4_inv: np.ndarray
+    frames_by_name: dict[str, Frame]
+    bones: dict[int, tuple] = field(default_factory=dict)  # id(frame) -> (armature result, bone name)
+    skinned_obs: set[int] = field(default_factory=set)
+    object_factor: dict[int, np.ndarray] = field(default_factory=dict)  # id(object) -> its left factor
+
+
+@dataclass
+class _Target:
+    """One Animation and what it moves: a bone (``prefix`` its pose path) or an object (``prefix``
+    empty), with the factors of ``basis = left · cv(Local) · right``."""
+
+    anim: Animation
+    frame: Frame
+    idb: bpy.types.Object
+    prefix: str
+    group: str
+    left: np.ndarray
+    right: np.ndarray
+    key: str  # the name kept entries go by: a bone's Blender name, else the frame's name
+    label: str  # "AnimationSet '…', animation of '…'", for warnings
+
+
+@dataclass
+class _Batch:
+    """Animations sampled together: the same key types over the same span, all rigid (added keys
+    follow from the rotation arcs, ``arc_max``) or all probed between keys (``arc_max`` None)."""
+
+    members: list[int]  # indices into the set's targets
+    times: np.ndarray  # the union of the members' key times
+    owns: list[np.ndarray]  # each member's own key times
+    rep: dict  # the key types (one member's tracks)
+    lefts: np.ndarray  # (m, 4, 4), C folded in
+    rights: np.ndarray  # (m, 4, 4), C⁻¹ folded in
+    arc_max: float | None
+
+
+def _start_pass(build: ImportBuild) -> _Pass:
+    """The time base (with its info line), the frame rate, and the frames that animate."""
     scene = build.scene
     base = resolve_time_base(build)
     if scene.ticks_per_second is not None and scene.ticks_per_second <= 0:
@@ -423,157 +556,208 @@ def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
                    f"{timebase.DEFAULT_TICKS_PER_SECOND} ticks per second used instead")
     rate, rate_note = _set_scene_rate(build, base)
     build.info(f"Animation time base: {base.describe()} ({base.reason}); {rate_note}")
-    ticks_per_frame = 1.0 / rate
-    frames_by_name = _frames_by_name(build)
-    cv = build.blender_matrix
     c4 = axes.embed(build.conv_scaled)
-    c4_inv = affine_inverse(c4)
     size = model_size(build)
-    tol = MOTION_TOLERANCE * size
-    bones: dict[int, tuple] = {}
+    p = _Pass(build, base, rate, size, MOTION_TOLERANCE * size, c4, affine_inverse(c4),
+              _frames_by_name(build))
     for res in build.armatures:
         for fid, name in res.bone_names.items():
-            bones[fid] = (res, name)
-    skinned_obs = {id(ob) for res in build.armatures for ob in res.skinned_objects}
-    object_factor: dict[int, np.ndarray] = {}
+            p.bones[fid] = (res, name)
+    p.skinned_obs = {id(ob) for res in build.armatures for ob in res.skinned_objects}
+    return p
 
+
+def _set_times(p: _Pass, aset, set_name: str) -> np.ndarray:
+    """Every key time of the set, sorted; warns when keys lie closer than Blender keeps apart."""
+    set_times = np.unique(np.concatenate(
+        [np.asarray(k.times, dtype=np.float64).ravel() for a in aset.animations for k in a.keys] or
+        [np.zeros(0)]))
+    gaps = np.diff(set_times) * p.rate
+    if len(gaps) and gaps.min() < 0.1:
+        # Blender merges keys closer than 0.01 frame; such files usually store frame numbers.
+        p.build.warn(f"AnimationSet '{set_name}': keys only {gaps.min():.3g} frames apart at "
+                     f"{p.base.describe()}; if its key times are frame numbers, import with "
+                     "Time Base 'Frame Numbers'")
+    return set_times
+
+
+def _target(p: _Pass, set_name: str, anim: Animation) -> tuple[_Target, bool] | None:
+    """What ``anim`` moves, and whether that is a skinned mesh's frame; None (with a warning)
+    when it moves nothing that was imported."""
+    build = p.build
+    frame = p.frames_by_name.get(anim.target) if anim.target is not None else None
+    if frame is None:
+        build.warn(f"AnimationSet '{set_name}', animation of '{anim.target}': no frame has that "
+                   "name; skipped")
+        return None
+    label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
+    if id(frame) in p.bones:
+        res, name = p.bones[id(frame)]
+        left, right = res.basis_factors[id(frame)]
+        idb, prefix, group = res.object, f'pose.bones["{bpy.utils.escape_identifier(name)}"].', name
+    elif id(frame) in build.frame_objects:
+        idb = build.frame_objects[id(frame)]
+        left = p.object_factor.get(id(idb))
+        if left is None:
+            rest = build.blender_matrix(_rest(frame.matrix))
+            left = np.array(idb.matrix_basis) @ affine_inverse(rest)
+            p.object_factor[id(idb)] = left
+        right = np.eye(4)
+        prefix, group = "", "Object Transforms"
+    else:
+        build.warn(f"{label}: the frame has no object (frames without meshes are not kept); skipped")
+        return None
+    # Kept entries (key types, options, custom data) go by the name the exporter finds
+    # again: a bone's Blender name (cut at 63 bytes), else the frame's name.
+    key = group if prefix else str(anim.target)
+    # A skinned mesh follows its bones only (D3DX): its frame's own keys do not play.
+    skinned = not prefix and id(idb) in p.skinned_obs
+    return _Target(anim, frame, idb, prefix, group, left, right, key, label), skinned
+
+
+def _set_targets(p: _Pass, aset, set_name: str) -> tuple[list[_Target], bool]:
+    """The set's targets, and whether they are only skinned meshes' frames (kept, not played)."""
+    targets: list[_Target] = []
+    held: list[_Target] = []
+    for anim in aset.animations:
+        found = _target(p, set_name, anim)
+        if found is not None:
+            (held if found[1] else targets).append(found[0])
+    kept_only = not targets and bool(held)
+    if kept_only:
+        # Nothing else moves in this set: its keys are kept where they cannot play, in a
+        # muted NLA track of the mesh object, so that the set is written back.
+        targets = held
+        names = ", ".join(dict.fromkeys(f"'{t.idb.name}'" for t in held))
+        p.build.warn(f"AnimationSet '{set_name}' animates only the frame of skinned mesh {names}, which "
+                     "follows its bones: its keys are kept in a muted NLA track (not played) and exported")
+    for t in [] if kept_only else held:
+        p.build.warn(f"{t.label}: the frame holds a skinned mesh, which follows its bones only; "
+                     "the frame's own keys are not imported")
+    for t in targets:
+        if not t.prefix:
+            t.idb.rotation_mode = "QUATERNION"  # objects are keyed as quaternions
+    return targets, kept_only
+
+
+def _plan_batches(p: _Pass, targets: list[_Target]) -> tuple[list[_Batch], list[_KeyTracks]]:
+    """The set's batches and each target's (keys by type, notes), the notes reported."""
+    groups, key_tracks = group_animations([(t.anim, t.frame.matrix) for t in targets])
+    for target, (by_type, notes) in zip(targets, key_tracks, strict=True):
+        for note in notes:
+            p.build.warn(f"{target.label}: {note}")
+        if not by_type and target.anim.extras:
+            p.build.warn(f"{target.label}: it has no keys, so its custom data objects are not kept")
+    batches = []
+    for members, times, owns in groups:
+        rep = key_tracks[members[0]][0]
+        # basis = left · cv(Local) · right with cv(L) = C · Lᵀ · C⁻¹: C and C⁻¹ folded into
+        # the per-animation factors, so the per-key work is two batched products.
+        lefts = np.array([targets[k].left for k in members]) @ p.c4
+        rights = p.c4_inv @ np.array([targets[k].right for k in members])
+        arcs = arcs_decide(lefts, rights, rep, [key_tracks[k][0] for k in members], p.size, p.tol)
+        # Rigid members decide added keys from arcs alone; the others need probes: two batches.
+        for rigid in (True, False):
+            rows = [r for r, arc in enumerate(arcs) if (arc is not None) == rigid]
+            if rows:
+                arc_max = min(arcs[r] for r in rows) if rigid else None
+                batches.append(_Batch([members[r] for r in rows], times, [owns[r] for r in rows], rep,
+                                      lefts[rows], rights[rows], arc_max))
+    return batches, key_tracks
+
+
+def _sample_batches(p: _Pass, targets: list[_Target], batches: list[_Batch],
+                    key_tracks: list[_KeyTracks]) -> dict[int, _Track]:
+    """Sample every batch (keys added where Blender would stray) into one track per ID."""
+    tracks: dict[int, _Track] = {}
+    for batch in batches:
+        rests = np.array([_rest(targets[k].frame.matrix) for k in batch.members])
+        local = _Locals(batch.rep, [key_tracks[k][0] for k in batch.members], rests)
+
+        def basis_at(t, local=local, lefts=batch.lefts, rights=batch.rights):
+            return lefts[:, None] @ np.swapaxes(local.at(t), -1, -2) @ rights[:, None]
+
+        dense, added, loc, quat, scale = densified_channels(basis_at, batch.times, p.size, p.tol,
+                                                            batch.arc_max)
+        for row, k in enumerate(batch.members):
+            t = targets[k]
+            anim = t.anim
+            tr = tracks.setdefault(id(t.idb), _Track(t.idb))
+            # Keys at times this animation lacks are the engines' motion too, but not the file's.
+            mine = added | ~np.isin(dense, batch.owns[row])
+            tr.channels.append(_Channel(t.prefix, t.group, dense * p.rate, mine, loc[row], quat[row],
+                                        scale[row], anim.open_closed == 0))
+            tr.keys[target_key(t.key)] = key_types_read(anim)
+            if anim.extras:
+                tr.extras[t.key] = anim.extras
+            if anim.open_closed is not None or anim.position_quality is not None:
+                tr.options[target_key(t.key)] = [-1 if v is None else int(v)
+                                                 for v in (anim.open_closed, anim.position_quality)]
+    return tracks
+
+
+def _write_set(p: _Pass, aset, set_index: int, tracks: dict[int, _Track], playing: bool,
+               first: list, actions: list[bpy.types.Action]) -> int:
+    """The set's action(s) with their F-curves; the set that plays is queued in ``first``, the
+    others stashed in muted NLA tracks. Returns how many actions it made."""
+    build = p.build
+    set_name = aset.name or "Action"
+    made = 0
+    shared = None
+    for k, track in enumerate(tracks.values()):
+        if compat.HAS_SLOTTED_ACTIONS and shared is not None:
+            act = shared
+        else:
+            name = set_name if k == 0 else f"{set_name}|{track.idb.name}"
+            act = build.track(bpy.data.actions.new(name))
+            act.use_fake_user = True
+            actions.append(act)
+            made += 1
+            shared = act
+            remember_time_base(act, aset, p.base, 1.0 / p.rate, build.scene.ticks_per_second, set_index)
+            if k == 0:  # one action per set holds the set's own objects
+                custom_data.keep_set_data(build, act, aset.extras, set_name)
+        remember_keys(act, track)
+        custom_data.keep_animation_data(build, act, track.extras, set_name)
+        new_fcurve, slot = compat.action_fcurves(act, track.idb)
+        _write_track(new_fcurve, track)
+        if playing:
+            first.append((track.idb, act, slot))
+        else:
+            compat.stash_in_nla(track.idb, act, slot, mute=True)
+            compat.assign_action(track.idb, None)
+    return made
+
+
+def _set_range(p: _Pass, set_name: str, set_times: np.ndarray, acts: list[bpy.types.Action]) -> None:
+    """The set's frame range on its actions, with a warning where it passes Blender's limit."""
+    rate = p.rate
+    if len(set_times) and max(-set_times[0] * rate, set_times[-1] * rate) > MAX_FRAME:
+        p.build.warn(f"AnimationSet '{set_name}': its keys reach frame {set_times[-1] * rate:.0f} "
+                     f"(from {set_times[0] * rate:.0f}), past Blender's frame limit {MAX_FRAME}; the keys "
+                     "are kept, but the action's and the scene's frame ranges stop at the limit")
+    if len(set_times) > 1:
+        for act in acts:
+            set_action_range(act, float(set_times[0] * rate), float(set_times[-1] * rate))
+
+
+def _build_actions(build: ImportBuild) -> list[bpy.types.Action]:
+    p = _start_pass(build)
     actions: list[bpy.types.Action] = []
     first: list[tuple[bpy.types.ID, bpy.types.Action, object]] = []
-    for set_index, aset in enumerate(scene.animation_sets):
+    for set_index, aset in enumerate(build.scene.animation_sets):
         set_name = aset.name or "Action"
-        tracks: dict[int, _Track] = {}
-        set_times = np.unique(np.concatenate(
-            [np.asarray(k.times, dtype=np.float64).ravel() for a in aset.animations for k in a.keys] or
-            [np.zeros(0)]))
-        gaps = np.diff(set_times) * rate
-        if len(gaps) and gaps.min() < 0.1:
-            # Blender merges keys closer than 0.01 frame; such files usually store frame numbers.
-            build.warn(f"AnimationSet '{set_name}': keys only {gaps.min():.3g} frames apart at "
-                       f"{base.describe()}; if its key times are frame numbers, import with "
-                       "Time Base 'Frame Numbers'")
-        targets, held = [], []
-        for anim in aset.animations:
-            frame = frames_by_name.get(anim.target) if anim.target is not None else None
-            if frame is None:
-                build.warn(f"AnimationSet '{set_name}', animation of '{anim.target}': no frame has that "
-                           "name; skipped")
-                continue
-            label = f"AnimationSet '{set_name}', animation of '{anim.target}'"
-            if id(frame) in bones:
-                res, name = bones[id(frame)]
-                left, right = res.basis_factors[id(frame)]
-                idb, prefix, group = res.object, f'pose.bones["{bpy.utils.escape_identifier(name)}"].', name
-            elif id(frame) in build.frame_objects:
-                idb = build.frame_objects[id(frame)]
-                left = object_factor.get(id(idb))
-                if left is None:
-                    rest = cv(_rest(frame.matrix))
-                    left = np.array(idb.matrix_basis) @ affine_inverse(rest)
-                    object_factor[id(idb)] = left
-                right = np.eye(4)
-                prefix, group = "", "Object Transforms"
-            else:
-                build.warn(f"{label}: the frame has no object (frames without meshes are not kept); skipped")
-                continue
-            # Kept entries (key types, options, custom data) go by the name the exporter finds
-            # again: a bone's Blender name (cut at 63 bytes), else the frame's name.
-            key = group if prefix else str(anim.target)
-            # A skinned mesh follows its bones only (D3DX): its frame's own keys do not play.
-            skinned = not prefix and id(idb) in skinned_obs
-            (held if skinned else targets).append((anim, frame, idb, prefix, group, left, right, key, label))
-        kept_only = not targets and bool(held)
-        if kept_only:
-            # Nothing else moves in this set: its keys are kept where they cannot play, in a
-            # muted NLA track of the mesh object, so that the set is written back.
-            targets = held
-            names = ", ".join(dict.fromkeys(f"'{t[2].name}'" for t in held))
-            build.warn(f"AnimationSet '{set_name}' animates only the frame of skinned mesh {names}, which "
-                       "follows its bones: its keys are kept in a muted NLA track (not played) and exported")
-        for t in [] if kept_only else held:
-            build.warn(f"{t[-1]}: the frame holds a skinned mesh, which follows its bones only; "
-                       "the frame's own keys are not imported")
-        for t in targets:
-            if not t[3]:
-                t[2].rotation_mode = "QUATERNION"  # objects are keyed as quaternions
-        groups, key_tracks = group_animations([(t[0], t[1].matrix) for t in targets])
-        for target, (by_type, notes) in zip(targets, key_tracks, strict=True):
-            for note in notes:
-                build.warn(f"{target[-1]}: {note}")
-            if not by_type and target[0].extras:
-                build.warn(f"{target[-1]}: it has no keys, so its custom data objects are not kept")
-        batches = []
-        for members, times, owns in groups:
-            rep = key_tracks[members[0]][0]
-            # basis = left · cv(Local) · right with cv(L) = C · Lᵀ · C⁻¹: C and C⁻¹ folded into
-            # the per-animation factors, so the per-key work is two batched products.
-            lefts = np.array([targets[k][5] for k in members]) @ c4
-            rights = c4_inv @ np.array([targets[k][6] for k in members])
-            arcs = [arcs_decide(lefts[r:r + 1], rights[r:r + 1], rep, [key_tracks[k][0]], size, tol)
-                    for r, k in enumerate(members)]
-            # Rigid members decide added keys from arcs alone; the others need probes: two batches.
-            for rigid in (True, False):
-                rows = [r for r, arc in enumerate(arcs) if (arc is not None) == rigid]
-                if rows:
-                    arc_max = min(arcs[r] for r in rows) if rigid else None
-                    batches.append(([members[r] for r in rows], times, [owns[r] for r in rows], rep,
-                                    lefts[rows], rights[rows], arc_max))
-        for members, times, owns, rep, lefts, rights, arc_max in batches:
-            member_tracks = [key_tracks[k][0] for k in members]
-            rests = np.array([_rest(targets[k][1].matrix) for k in members])
-
-            def basis_at(t, rep=rep, member_tracks=member_tracks, rests=rests, lefts=lefts, rights=rights):
-                local = _group_locals(rep, member_tracks, rests, t)
-                return lefts[:, None] @ np.swapaxes(local, -1, -2) @ rights[:, None]
-
-            dense, added, loc, quat, scale = densified_channels(basis_at, times, size, tol, arc_max)
-            for row, k in enumerate(members):
-                anim, _frame, idb, prefix, group = targets[k][:5]
-                key = targets[k][7]
-                tr = tracks.setdefault(id(idb), _Track(idb))
-                # Keys at times this animation lacks are the engines' motion too, but not the file's.
-                mine = added | ~np.isin(dense, owns[row])
-                tr.channels.append(_Channel(prefix, group, dense * rate, mine, loc[row], quat[row],
-                                            scale[row], anim.open_closed == 0))
-                tr.keys[target_key(key)] = key_types_read(anim)
-                if anim.extras:
-                    tr.extras[key] = anim.extras
-                if anim.open_closed is not None or anim.position_quality is not None:
-                    tr.options[target_key(key)] = [-1 if v is None else int(v)
-                                               for v in (anim.open_closed, anim.position_quality)]
+        set_times = _set_times(p, aset, set_name)
+        targets, kept_only = _set_targets(p, aset, set_name)
+        batches, key_tracks = _plan_batches(p, targets)
+        tracks = _sample_batches(p, targets, batches, key_tracks)
         if not tracks:
             lost = " (its custom data objects are not kept)" if aset.extras else ""
             build.warn(f"AnimationSet '{set_name}' animates nothing; no action made{lost}")
             continue
-        shared = None
         playing = not first and not kept_only  # the first set that plays anything is the one that plays
-        for k, track in enumerate(tracks.values()):
-            if compat.HAS_SLOTTED_ACTIONS and shared is not None:
-                act = shared
-            else:
-                name = set_name if k == 0 else f"{set_name}|{track.idb.name}"
-                act = build.track(bpy.data.actions.new(name))
-                act.use_fake_user = True
-                actions.append(act)
-                shared = act
-                remember_time_base(act, aset, base, ticks_per_frame, scene.ticks_per_second, set_index)
-                if k == 0:  # one action per set holds the set's own objects
-                    custom_data.keep_set_data(build, act, aset.extras, set_name)
-            remember_keys(act, track)
-            custom_data.keep_animation_data(build, act, track.extras, set_name)
-            new_fcurve, slot = compat.action_fcurves(act, track.idb)
-            _write_track(new_fcurve, track)
-            if playing:
-                first.append((track.idb, act, slot))
-            else:
-                compat.stash_in_nla(track.idb, act, slot, mute=True)
-                compat.assign_action(track.idb, None)
-        if len(set_times) and max(-set_times[0] * rate, set_times[-1] * rate) > MAX_FRAME:
-            build.warn(f"AnimationSet '{set_name}': its keys reach frame {set_times[-1] * rate:.0f} "
-                       f"(from {set_times[0] * rate:.0f}), past Blender's frame limit {MAX_FRAME}; the keys "
-                       "are kept, but the action's and the scene's frame ranges stop at the limit")
-        if len(set_times) > 1:
-            for act in actions[len(actions) - (1 if compat.HAS_SLOTTED_ACTIONS else len(tracks)):]:
-                set_action_range(act, float(set_times[0] * rate), float(set_times[-1] * rate))
+        made = _write_set(p, aset, set_index, tracks, playing, first, actions)
+        _set_range(p, set_name, set_times, actions[len(actions) - made:])
     # The first set is the one that plays; the others wait in muted NLA tracks.
     for idb, act, slot in first:
         compat.assign_action(idb, act, slot)

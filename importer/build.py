@@ -59,6 +59,8 @@ class ImportBuild:
     mesh_data: dict[int, bpy.types.Mesh] = field(default_factory=dict)  # id(model mesh) -> datablock
     materials: dict[int, bpy.types.Material] = field(default_factory=dict)  # id(model material) -> mat
     zero_alpha_materials: list[str] = field(default_factory=list)  # names, for one warning
+    # The first Blender material of each distinct content (materials.content_key), copied for the others.
+    material_contents: dict[tuple, bpy.types.Material] = field(default_factory=dict)
     unused_materials: list[bpy.types.Material] = field(default_factory=list)  # top-level, in no list
     warnings: Lines = field(default_factory=Lines)
     infos: Lines = field(default_factory=Lines)  # what the import chose, for INFO reports

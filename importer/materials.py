@@ -106,12 +106,38 @@ def material_for(build: ImportBuild, mat: Material, finder: texture_search.Textu
     if found is not None:
         return found
     full = mat.name or "Material"
-    bmat = build.track(bpy.data.materials.new(names.fit(full, build.warn)))
+    key = content_key(mat)
+    twin = build.material_contents.get(key) if key is not None else None
+    if twin is not None:
+        # The same content as a material made before (ROOM.X: 130 materials, 10 distinct): a
+        # copy of it is the same node tree and properties, at a fraction of the cost.
+        bmat = build.track(twin.copy())
+        bmat.name = names.fit(full, build.warn)
+        if contract.NAME in bmat:
+            del bmat[contract.NAME]
+        if contract.ALPHA in bmat:
+            build.zero_alpha_materials.append(bmat.name)
+    else:
+        bmat = build.track(bpy.data.materials.new(names.fit(full, build.warn)))
     if bmat.name != full and len(full.encode("utf-8")) > names.MAX_NAME_BYTES:
         bmat[contract.NAME] = full
     build.materials[id(mat)] = bmat
-    fill_material(build, bmat, mat, finder, cache)
+    if twin is None:
+        fill_material(build, bmat, mat, finder, cache)
+        if key is not None:
+            build.material_contents[key] = bmat
     return bmat
+
+
+def content_key(mat: Material) -> tuple | None:
+    """What :func:`fill_material` reads of ``mat``, as a key (None: not shared, for materials
+    with an EffectInstance): materials with equal keys become equal Blender materials."""
+    if mat.effect is not None:
+        return None
+    tf = mat.texture_filename
+    numbers = [np.asarray(v, dtype=np.float64).tobytes()
+               for v in (mat.face_color, mat.power, mat.specular_color, mat.emissive_color)]
+    return (*numbers, None if tf is None else (str(tf), getattr(tf, "raw", None)))
 
 
 def fill_material(build: ImportBuild, bmat: bpy.types.Material, mat: Material,

@@ -64,7 +64,10 @@ def read_tree_bytes(
             doc = _parse(lexer, header, registry, source)
         else:
             lexer, doc = _parse_text(payload, source, start, base, header, registry, encoding)
-        decode_strings(doc, encoding)
+        if payload.isascii():  # no name or string can be other than ASCII: nothing to decode
+            doc.encoding = ""
+        else:
+            decode_strings(doc, encoding)
     except RecursionError:
         raise XFileError("data nests too deeply to read", source=source) from None
     except MemoryError:
