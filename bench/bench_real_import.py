@@ -8,8 +8,8 @@ default options) into an empty scene; Blender exports that scene to FBX and to g
 those files are imported by Blender's C++ FBX importer (``wm.fbx_import``, 5.0+) and its
 glTF importer. Each import is timed in CPU seconds (``process_time``, best of --repeat, each
 into an empty scene): the machine is shared and wall clocks swing by 2x while CPU time stays
-put. CPU time counts every thread, and the C++ importer runs single-threaded on files this
-small (its wall time, also printed, is within a few percent of its CPU time here).
+put. CPU time counts every thread of the process (Blender's workers and numpy's too), so the
+wall seconds of the fastest run are printed beside it; the goals are judged on CPU time.
 
 Real files are many small objects, one material each and hundreds of short animation
 channels, where the synthetic benchmarks measure a few bulk arrays. Goals: our total at most
@@ -25,6 +25,8 @@ Where the time went (cProfile of the operator, before the work on real files):
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
 import tempfile
 import time
@@ -37,6 +39,27 @@ from bench_corpus import DEFAULT_CORPUS, corpus_files
 
 FBX_EXPORT = dict(add_leaf_bones=False, bake_anim=True, bake_anim_use_nla_strips=False,
                   bake_anim_use_all_actions=False, bake_anim_simplify_factor=0.0)
+
+
+@contextlib.contextmanager
+def quiet():
+    """Blender's and the importers' own prints (one line per glTF primitive, each report) go
+    to /dev/null meanwhile, so that the table stays readable."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with open(os.devnull, "wb") as null:
+        os.dup2(null.fileno(), 1)
+        os.dup2(null.fileno(), 2)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
 
 
 def best_cpu(fn, repeat: int) -> tuple[float, float]:
@@ -56,7 +79,7 @@ def import_ours(path: Path) -> None:
         raise RuntimeError(f"{path.name}: import returned {result}")
 
 
-def measure(path: Path, tmp: Path, repeat: int) -> dict[str, tuple[float, float] | None]:
+def measure(path: Path, tmp: Path, repeat: int, notes: list[str]) -> dict[str, tuple[float, float] | None]:
     """{"x", "fbx", "gltf": (cpu, wall) or None} for one file."""
     out: dict[str, tuple[float, float] | None] = {"x": best_cpu(lambda: import_ours(path), repeat)}
     fbx, glb = tmp / (path.stem + ".fbx"), tmp / (path.stem + ".glb")
@@ -64,11 +87,11 @@ def measure(path: Path, tmp: Path, repeat: int) -> dict[str, tuple[float, float]
     try:
         runs.export_fbx(fbx, **FBX_EXPORT)
     except RuntimeError as exc:
-        print(f"  ({path.name}: FBX export failed: {exc})")
+        notes.append(f"{path.name}: FBX export failed: {exc}")
     try:
         runs.export_gltf(glb)
     except RuntimeError as exc:
-        print(f"  ({path.name}: glTF export failed: {exc})")
+        notes.append(f"{path.name}: glTF export failed: {exc}")
     cpp = runs.has_cpp_fbx_importer()
     out["fbx"] = best_cpu(lambda: runs.import_fbx_cpp(fbx), repeat) if cpp and fbx.exists() else None
     out["gltf"] = best_cpu(lambda: runs.import_gltf(glb), repeat) if glb.exists() else None
@@ -124,9 +147,14 @@ def main(argv: list[str]) -> int:
           f" {'x wall':>8} {'fbx wall':>8}")
     rows: dict[str, dict] = {}
     with runs.dev_extension_enabled(), tempfile.TemporaryDirectory() as tmp:
-        runs.best_of(lambda: import_ours(files[-1]), 1)  # warm-up: first-use costs of every pass
+        with quiet():
+            runs.best_of(lambda: import_ours(files[-1]), 1)  # warm-up: first-use costs of every pass
         for path in files:
-            row = measure(path, Path(tmp), args.repeat)
+            notes: list[str] = []
+            with quiet():
+                row = measure(path, Path(tmp), args.repeat, notes)
+            for note in notes:
+                print(f"  ({note})")
             rows[path.name] = row
             x = row["x"][0]
             print(f"{path.name[:28]:28} {path.stat().st_size // 1000:5} {x:8.3f} {_cell(row['fbx'])} "

@@ -46,3 +46,21 @@ def test_import_benchmark_runs_tiny(repo_root, tmp_path):
     assert "target 2000: x bin <= 0.8x obj:" in out
     others = "fbx C++, fbx py, gltf" if HAS_CPP_FBX else "fbx py, gltf"
     assert re.search(rf"^  target 2000: x bin faster than {re.escape(others)}: (met|MISSED)$", out, re.M), out
+
+
+def test_real_file_benchmark_runs_on_one_corpus_file(repo_root, corpus_dir):
+    # The real-file comparison (bench_real_import.py) on one small corpus file: the table row,
+    # the total and the goals print, and Blender's own output stays out of the table.
+    proc = subprocess.run(
+        [sys.executable, str(repo_root / "bench" / "bench_real_import.py"), "--corpus", str(corpus_dir),
+         "--only", "Sphere2.X", "--repeat", "1"],
+        capture_output=True, text=True, timeout=300, cwd=repo_root)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = proc.stdout
+    assert "CPU seconds (process_time)" in out
+    fbx = r" +\d+\.\d{3}" if HAS_CPP_FBX else r" +n/a"
+    assert re.search(rf"^Sphere2\.X +\d+ +\d+\.\d{{3}}{fbx} +\d+\.\d{{3}} ", out, re.M), out
+    assert re.search(r"^total ", out, re.M), out
+    assert re.search(r"^  target faster than glTF on [01] of 1 files.*: (met|MISSED)$", out, re.M), out
+    assert bool(re.search(r"^  target total .* \(goal <= 1\.0x\): (met|MISSED)$", out, re.M)) is HAS_CPP_FBX
+    assert "Primitives created" not in out and "FBX import of" not in out

@@ -203,3 +203,41 @@ def test_effect_instance_is_kept_and_names_the_texture(addon, clean_scene, xdir)
     img = principled(mat).base_color_texture.image
     assert Path(bpy.path.abspath(img.filepath)) == xdir / "rock01.bmp"
     assert "x_texture_filename" not in mat
+
+
+def _node_setup(mat: bpy.types.Material) -> tuple:
+    """Every node (type, name, location, image, input values) and link of a material."""
+    nodes = []
+    for node in mat.node_tree.nodes:
+        values = []
+        for socket in node.inputs:
+            value = getattr(socket, "default_value", None)
+            values.append(tuple(value) if hasattr(value, "__len__") else value)
+        nodes.append((node.bl_idname, node.name, tuple(node.location), getattr(node, "image", None), values))
+    links = sorted((lk.from_node.name, lk.from_socket.identifier, lk.to_node.name, lk.to_socket.identifier)
+                   for lk in mat.node_tree.links)
+    return sorted(nodes, key=lambda n: n[1]), links, tuple(mat.diffuse_color), mat.surface_render_method
+
+
+def test_materials_of_equal_content_are_equal_copies(addon, clean_scene, xdir):
+    # ROOM.X holds 130 materials of 10 distinct contents: each content is built once and copied.
+    write_bmp(xdir / "wall.bmp")
+    limit = 255 if bpy.app.version >= (5, 0, 0) else 63  # Blender's name bytes (importer/names.py)
+    long_name = "W" * (limit + 17)
+    body = mesh_with_materials(material("Wall", "wall.bmp", rgba="0.5;0.5;0.5;0.0", power="20"),
+                               material(long_name, "wall.bmp", rgba="0.5;0.5;0.5;0.0", power="20"),
+                               material("Wall2", "wall.bmp", rgba="0.5;0.5;0.5;0.0", power="20"),
+                               material("Other", "wall.bmp", rgba="0.5;0.5;0.5;0.0", power="21"))
+    result = import_text(addon, xdir, body)
+    mats = list(bpy.data.meshes["M"].materials)
+    assert len({m.as_pointer() for m in mats}) == 4
+    first, long_one, third, other = mats
+    assert first.name == "Wall" and third.name == "Wall2" and long_one.name == "W" * limit
+    assert long_one["x_name"] == long_name and "x_name" not in first and "x_name" not in third
+    assert _node_setup(long_one) == _node_setup(first) == _node_setup(third)
+    assert _node_setup(other) != _node_setup(first)  # another power: another roughness
+    assert all(m["x_alpha"] == 0.0 and m["x_texture_filename"] == "wall.bmp" for m in mats)
+    assert len(bpy.data.images) == 1
+    assert [w for w in result.warnings if "alpha 0" in w] == [
+        f"4 materials have faceColor alpha 0, which Direct3D draws opaque unless alpha blending "
+        f"is on; imported as opaque: Wall, {'W' * limit}, Wall2, Other"]

@@ -32,3 +32,15 @@ def test_batched_matrices_equal_one_by_one_and_invert():
         np.testing.assert_allclose(b, axes.matrix_to_blender(m, conv), atol=1e-12)
         np.testing.assert_allclose(affine_inverse(b), np.linalg.inv(b), atol=1e-9)
     np.testing.assert_allclose(axes.matrix_from_blender(batch, conv), mats, atol=1e-12)
+
+
+def test_the_conversion_inverse_is_lapack_s_for_every_conversion():
+    # The inverse is computed once per conversion (a 4x4 LAPACK call costs 0.1-0.4 ms) and must
+    # stay the one of the conversion asked for, not of one seen before.
+    m = np.random.default_rng(3).normal(size=(5, 4, 4))
+    for forward, up, scale in (("-Z", "Y", 1.0), ("Y", "Z", 2.5), ("-Z", "Y", 0.01), ("X", "-Y", 3.0)):
+        conv = axes.conversion(forward, up) * scale
+        c4 = axes.embed(conv)
+        expected = c4 @ np.swapaxes(m, -1, -2) @ np.linalg.inv(c4)
+        np.testing.assert_array_equal(axes.matrix_to_blender(m, conv), expected)
+        np.testing.assert_allclose(axes.matrix_from_blender(expected, conv), m, rtol=1e-12, atol=1e-12)

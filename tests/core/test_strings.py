@@ -225,3 +225,12 @@ def test_writer_refuses_a_name_our_reader_reads_otherwise(name):
     assert reads_as_name(name.encode()) is (name[0] in "-.A")
     with pytest.raises(XFileError, match=r"is not a valid \.x identifier"):
         write_bytes(Scene(frames=[Frame(name=name)]), "txt", 32, "utf-8")
+
+
+@given(st.binary(max_size=300))
+def test_high_byte_runs_are_the_regular_expression_s(data):
+    import re
+
+    from xfile_core.strings import _high_runs
+
+    assert _high_runs(data) == [m.span() for m in re.finditer(rb"[\x80-\xff]+", data)]

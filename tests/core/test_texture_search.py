@@ -28,3 +28,20 @@ def test_finder_takes_a_relative_path_below_a_folder_above_the_model(tmp_path):
     other = finder.find("data/TEXTURE/bill.png")  # another image extension stands in
     assert other is not None and other.path == str(tex) and other.substitute
     assert finder.find("nothing.png") is None
+
+
+def test_a_name_is_searched_once_per_finder(tmp_path):
+    # Materials share textures (ROOM.X: 130 materials, 10 files): the second search of a name is
+    # answered from the first, found or not.
+    model_dir = tmp_path / "model"
+    model_dir.mkdir()
+    (model_dir / "wall.bmp").write_bytes(b"BM")
+    finder = texture_search.TextureFinder(str(model_dir))
+    first = finder.find("WALL.BMP")
+    missing = finder.find("gone.bmp")
+    (model_dir / "wall.bmp").unlink()
+    (model_dir / "gone.bmp").write_bytes(b"BM")
+    assert first is not None and first.path == str(model_dir / "wall.bmp")
+    assert finder.find("WALL.BMP") == first and finder.find("gone.bmp") is missing is None
+    fresh = texture_search.TextureFinder(str(model_dir))
+    assert fresh.find("WALL.BMP") is None and fresh.find("gone.bmp") is not None
