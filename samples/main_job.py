@@ -40,7 +40,6 @@ import dev_extension
 dev_extension.isolate_user_resources()
 
 import bpy
-from mathutils import Vector
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -89,7 +88,7 @@ def importer_available(ext) -> str | None:
     return None
 
 
-def blender_step(src: Path, out_dir: Path, render: bool) -> None:
+def blender_step(ext, src: Path, out_dir: Path, render: bool) -> None:
     """Import with the operator, save a .blend, render a preview, export every encoding."""
     bpy.ops.wm.read_homefile(use_empty=True)
     t = time.perf_counter()
@@ -109,7 +108,7 @@ def blender_step(src: Path, out_dir: Path, render: bool) -> None:
     if render:
         png = out_dir / f"{src.stem}.png"
         t = time.perf_counter()
-        render_preview(png)
+        render_preview(ext, png)
         print(f"  rendered {png} in {time.perf_counter() - t:.2f} s")
     exports = export_step(src, out_dir)
     for line in reader_lines(exports):
@@ -176,65 +175,19 @@ def reader_lines(exports: dict[str, Path]) -> list[str]:
     return lines
 
 
-def render_preview(png: Path, size: int = 256) -> None:
-    """A small Cycles CPU render framing every mesh (blender-notes §8)."""
+def render_preview(ext, png: Path, size: int = 256) -> None:
+    """A small Cycles CPU render of every mesh, framed as the asset library frames its previews
+    (the extension's blender/preview.py), on the world's grey."""
+    preview = importlib.import_module(ext.package + ".blender.preview")
     sc = bpy.context.scene
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    # The evaluated bounds: a skinned mesh is rendered as its armature deforms it.
-    points = [c for o in sc.objects if o.type == 'MESH'
-              for v in o.evaluated_get(depsgraph).bound_box for c in o.matrix_world @ Vector(v)]
-    if not points:
-        raise RuntimeError("nothing to render: the import made no mesh objects")
-    cam = bpy.data.objects.new("PreviewCamera", bpy.data.cameras.new("PreviewCamera"))
-    sc.collection.objects.link(cam)
-    sc.camera = cam
-    cam.rotation_euler = (1.1, 0.0, 0.8)
-    bpy.context.view_layer.update()
-    cam.location, _ = cam.camera_fit_coords(depsgraph, points)
-    center = Vector(_center(points))
-    cam.location += (cam.location - center) * 0.15  # a margin around the model
-    cam.data.clip_start, cam.data.clip_end = _clip_range(points, (cam.location - center).length)
-    sun = bpy.data.objects.new("PreviewSun", bpy.data.lights.new("PreviewSun", 'SUN'))
-    sun.data.energy = 3.0
-    sun.rotation_euler = (0.6, 0.2, 0.9)
-    sc.collection.objects.link(sun)
-    if sc.world is None:
-        sc.world = bpy.data.worlds.new("PreviewWorld")
-    sc.world.color = (0.25, 0.25, 0.28)
-    r = sc.render
-    r.engine = 'CYCLES'
-    sc.cycles.device = 'CPU'
-    sc.cycles.samples = 16
-    r.resolution_x = r.resolution_y = size
-    r.resolution_percentage = 100
-    r.image_settings.file_format = 'PNG'
-    r.filepath = str(png)
-    bpy.ops.render.render(write_still=True)
-
-
-def _clip_range(flat: list[float], distance: float) -> tuple[float, float]:
-    """Clip start and end that keep the whole bounding box in view from ``distance`` to its center.
-
-    The default clip end (100) cuts away models larger than that (tiny.x is ~800 units tall).
-    """
-    xs, ys, zs = flat[0::3], flat[1::3], flat[2::3]
-    radius = 0.5 * Vector((max(xs) - min(xs), max(ys) - min(ys), max(zs) - min(zs))).length
-    end = 1.1 * (distance + radius) + 1e-3
-    # Start as far as is safe (depth precision), but never past the nearest point of the box.
-    start = max(0.5 * (distance - radius), end * 1e-5)
-    return start, end
-
-
-def _center(flat: list[float]) -> tuple[float, float, float]:
-    xs, ys, zs = flat[0::3], flat[1::3], flat[2::3]
-    return ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, (min(zs) + max(zs)) / 2)
+    preview.render_png(sc, list(sc.objects), png, size, samples=16, transparent=False)
 
 
 def run_file(ext, src: Path, out_dir: Path, render: bool) -> list[str]:
     """Both steps on one file; the Blender step runs even when the codec step failed. Returns errors."""
     errors = []
     steps = [("codec", lambda: codec_step(ext, src, out_dir)),
-             ("blender", lambda: blender_step(src, out_dir, render))]
+             ("blender", lambda: blender_step(ext, src, out_dir, render))]
     for name, step in steps:
         try:
             step()
