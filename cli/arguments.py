@@ -10,10 +10,14 @@ from ..xfile_core.header import FORMATS
 from .inputs import BLENDER_FORMATS
 
 PATH_MODES = ("auto", "absolute", "relative", "match", "strip", "copy")
+PREVIEW_SIZE = 256  # an asset preview's width and height
+PREVIEW_SAMPLES = 8  # Cycles samples: enough without a denoiser (docs/asset-library.md)
+PREVIEW_SIZES = (16, 1024)
 
 USAGE = """\
 x_convert [--format txt|bin|tzip|bzip] [--float 32|64] [--target T] [--to EXT] [--out-dir DIR] INPUTS...
 x_convert [--format ...] [--float ...] -o OUT IN
+x_convert --asset-library OUT [--entities] [--no-previews] [--register NAME] INPUTS...
 
 Converts each input file. INPUTS are files, folders (searched recursively for the
 files to convert), globs (quoted globs are expanded, ** included) and @LIST files
@@ -25,6 +29,11 @@ name is replaced, so NAME.bzip.x to txt gives NAME.txt.x). One side of every
 conversion must be .x; the other may be .x, .blend, .glb, .gltf, .fbx or .obj. An
 FPS Creator / GameGuru entity (.fpe) converts as the game shows it: its model
 with the entity's skin, maps and clips (--entities: folders give their .fpe files).
+
+--asset-library OUT makes every model found (and with --entities every entity
+too) a collection asset in OUT/FOLDER/NAME.blend, with a preview, tags, a
+description and a catalog per folder, its images copied beside it, and a contact
+sheet OUT/index.png; --register NAME adds OUT to Blender's asset libraries.
 
 An output never replaces an input; an existing output is skipped unless
 --overwrite. Prints "ok IN -> OUT" per converted file on stdout, "FAILED IN:
@@ -76,6 +85,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-v", "--verbose", action="store_true",
                    help="let Blender's importers and exporters print their own log to stdout")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    lib = p.add_argument_group("asset library")
+    lib.add_argument("--asset-library", metavar="OUT",
+                     help="make each model (with --entities, each model and entity) a collection asset in "
+                          "OUT/FOLDER/NAME.blend, with catalogs from the folders and a contact sheet "
+                          "OUT/index.png")
+    lib.add_argument("--no-previews", action="store_true", help="do not render the assets' previews")
+    lib.add_argument("--preview-size", type=int, default=PREVIEW_SIZE, metavar="PX",
+                     help=f"width and height of a preview (default {PREVIEW_SIZE})")
+    lib.add_argument("--preview-samples", type=int, default=PREVIEW_SAMPLES, metavar="N",
+                     help=f"Cycles samples of a preview (default {PREVIEW_SAMPLES})")
+    lib.add_argument("--register", metavar="NAME",
+                     help="add OUT to Blender's asset libraries (Preferences > File Paths) as NAME")
     anim = p.add_argument_group("animation")
     anim.add_argument("--time-base", choices=("auto", "ticks", "frames"), default="auto",
                       help="what .x key times count when reading: auto (AnimTicksPerSecond, else frame "
@@ -129,4 +150,23 @@ def usage_error(args: argparse.Namespace) -> str:
             parse_shard(args.shard)
         except ValueError:
             return f"--shard takes I/N with 1 <= I <= N, not '{args.shard}'"
+    return library_usage_error(args)
+
+
+def library_usage_error(args: argparse.Namespace) -> str:
+    """What is wrong with the asset library's flags ("" when nothing is)."""
+    if not args.asset_library:
+        if args.register:
+            return "--register takes the library --asset-library makes"
+        return ""
+    for given, flag in ((args.output, "-o/--output"), (args.to, "--to"), (args.out_dir, "--out-dir")):
+        if given:
+            return f"--asset-library writes .blend files into its own folder: {flag} does not go with it"
+    low, high = PREVIEW_SIZES
+    if not low <= args.preview_size <= high:
+        return f"--preview-size takes {low} to {high} pixels"
+    if args.preview_samples < 1:
+        return "--preview-samples takes a number from 1 up"
+    if args.register is not None and not args.register.strip():
+        return "--register takes a name for the library"
     return ""

@@ -15,9 +15,9 @@ import time
 from pathlib import Path
 
 from .arguments import build_parser, usage_error
-from .convert import convert_task
 from .plan import _RESERVED, Record, Task, plan, reserved_paths
 from .report import Progress, print_record, write_report
+from .tasks import run_task
 
 
 def main(argv: list[str]) -> int:
@@ -32,15 +32,25 @@ def main(argv: list[str]) -> int:
 
         return cli_workers.worker_main(args.verbose)
     usage = usage_error(args)
+    if not usage and args.asset_library:
+        from .library_run import register_refusal
+
+        usage = register_refusal(args)
     if usage:
         print(f"x_convert: {usage}", file=sys.stderr)
         return 2
-    if args.out_dir:
-        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    for folder in (args.out_dir, args.asset_library):
+        if folder:
+            Path(folder).mkdir(parents=True, exist_ok=True)
     # Files changed since (this run's, or someone else's meanwhile) are never replaced by files
     # written beside an output; the margin covers the file system's coarser clock.
     since = time.time_ns() - 50_000_000
-    items = plan(args)
+    if args.asset_library:
+        from .library_plan import plan_library
+
+        items = plan_library(args)
+    else:
+        items = plan(args)
     tasks = [t for t in items if isinstance(t, Task)]
     with tempfile.TemporaryDirectory(prefix="x_convert-") as scratch:
         reserved = os.path.join(scratch, "reserved.json")
@@ -76,17 +86,27 @@ def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]
             done(rec)
     else:
         for item in items:
-            done(item if isinstance(item, Record) else convert_task(item, args.verbose))
+            done(item if isinstance(item, Record) else run_task(item, args.verbose))
     progress.close()
     failed = sum(r.status == "failed" for r in records)
     skipped = sum(r.status == "skipped" for r in records)
     converted = sum(r.status == "ok" for r in records)
     tail = ", ".join(f"{n} {what}" for n, what in ((skipped, "skipped"), (failed, "failed")) if n)
     print(f"{converted} of {total} converted" + (f" ({tail})" if tail else ""))
+    errors, extra = [], None
+    if args.asset_library:
+        from .library_run import finish, report_extra
+
+        lines, errors = finish(args, records)
+        for line in lines:
+            print(line)
+        for e in errors:
+            print(f"x_convert: {e}", file=sys.stderr)
+        extra = report_extra(args)
     if args.report:
         # In input order, whatever order the workers finished in.
         where = {id(item): i for i, item in enumerate(items)}
         where.update({t.src: i for i, t in enumerate(items) if isinstance(t, Task)})
         records.sort(key=lambda r: where.get(id(r), where.get(r.input, total)))
-        write_report(Path(args.report), records)
-    return 1 if failed else 0
+        write_report(Path(args.report), records, extra)
+    return 1 if failed or errors else 0

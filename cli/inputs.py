@@ -141,7 +141,8 @@ def has_glob(arg: str) -> bool:
     return bool(_GLOB_CHARS & set(arg))
 
 
-def expand_inputs(args: list[str], to: str, out_dir: Path | None = None, entities: bool = False
+def expand_inputs(args: list[str], to: str, out_dir: Path | None = None, entities: bool = False,
+                  exts: tuple[str, ...] | None = None
                   ) -> tuple[list[tuple[Path, Path | None]], list[tuple[str, str]]]:
     """(input file, the folder argument it was found under or None) in order, each file once, and
     (argument, problem).
@@ -149,11 +150,12 @@ def expand_inputs(args: list[str], to: str, out_dir: Path | None = None, entitie
     Folders are walked recursively in sorted order (``out_dir`` left out); globs are expanded;
     ``@LIST`` reads one path a line (blank lines and ``#`` comments skipped), relative to the
     current folder. A file reached again by another name (a link, a second argument) is left out.
+    ``exts``: the extensions folders are searched for, instead of :func:`readable_extensions`.
     """
     found: list[tuple[Path, Path | None]] = []
     seen: set[tuple] = set()
     problems: list[tuple[str, str]] = []
-    exts = readable_extensions(to, entities)
+    exts = exts or readable_extensions(to, entities)
     pending = list(args)
     lists: set[tuple] = set()
 

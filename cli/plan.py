@@ -40,6 +40,9 @@ class Task:
     overwrite: bool = False
     reserved_file: str = ""
     since_ns: int = 0
+    # x_convert --asset-library: the input becomes an asset .blend (cli/library_plan.py says what
+    # is in here); empty for a conversion.
+    asset: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -53,6 +56,7 @@ class Record:
     warnings: list[str] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
+    asset: dict = field(default_factory=dict)  # --asset-library: name, catalog, tags, preview time...
 
 
 def strip_encoding(stem: str) -> str:

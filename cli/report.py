@@ -30,9 +30,18 @@ def print_record(rec: Record, verbose: bool = False) -> None:
         print(f"FAILED {rec.input}: {rec.reason}", file=sys.stderr, flush=True)
 
 
-def write_report(path: Path, records: list[Record]) -> None:
-    """The JSON report: one record per input, in input order where the inputs were given."""
-    data = {"version": 1, "records": [asdict(r) for r in records]}
+def record_dict(rec: Record) -> dict:
+    """A record as the report writes it (``asset`` only in an asset library's report)."""
+    out = asdict(rec)
+    if not out["asset"]:
+        del out["asset"]
+    return out
+
+
+def write_report(path: Path, records: list[Record], extra: dict | None = None) -> None:
+    """The JSON report: one record per input, in input order where the inputs were given;
+    ``extra``: more top-level entries (an asset library's)."""
+    data = {"version": 1, **(extra or {}), "records": [record_dict(r) for r in records]}
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomically(path, [(json.dumps(data, indent=1) + "\n").encode("utf-8")])
 

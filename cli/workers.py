@@ -28,9 +28,9 @@ from pathlib import Path
 
 import bpy
 
-from .convert import convert_task
 from .outputs import remove_leftovers
 from .plan import Record, Task
+from .tasks import run_task
 
 READY = "@@x_convert ready"
 RESULT_PREFIX = "@@x_convert result "
@@ -65,7 +65,7 @@ def worker_main(verbose: bool = False) -> int:
         if not line.strip():
             continue
         task = Task(**json.loads(line))
-        rec = convert_task(task, verbose=True)  # fd 1 already leads nowhere
+        rec = run_task(task, verbose=True)  # fd 1 already leads nowhere
         channel.write(RESULT_PREFIX + json.dumps(asdict(rec)) + "\n")
     channel.close()
     return 0
