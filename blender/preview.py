@@ -157,7 +157,8 @@ def render_png(scene, objects: list[bpy.types.Object], path: str | os.PathLike, 
         if made_world and scene.world is not None:
             world, scene.world = scene.world, None
             bpy.data.worlds.remove(world)
-        for img in [i for i in bpy.data.images if i.type == "RENDER_RESULT" and i.as_pointer() not in results]:
+        made = [i for i in bpy.data.images if i.type == "RENDER_RESULT" and i.as_pointer() not in results]
+        for img in made:
             bpy.data.images.remove(img)  # the render's result: not for the saved file
 
 

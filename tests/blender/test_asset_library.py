@@ -29,7 +29,8 @@ pytestmark = [pytest.mark.needs_importer, pytest.mark.slow]
 
 CORPUS_FILES = {
     "animals/tiger.x": "directx-sdk-legacy-samples/Media/Tiger/tiger.x",  # textured (tiger.bmp), static
-    "props/pistol.x": "blitz3d/_release/samples/zenith/scare/models/pistol/pistol.x",  # skinned; gun.png missing
+    # skinned, its gun.png missing
+    "props/pistol.x": "blitz3d/_release/samples/zenith/scare/models/pistol/pistol.x",
     "props/air/heli.x": "directx-sdk-legacy-samples/Media/misc/heli.x",  # a hierarchy of nine meshes
 }
 ENTITY = ";header\ndesc = Sample (walker)\nmodel = sample.x\nscale = 100\nanim0 = 0,4800\nanim1 = 4800,9600\n"
@@ -89,11 +90,11 @@ def load_asset(blend: Path, name: str, link: bool = False):
 
 def listed_assets(blend: Path) -> dict[str, list[str]]:
     with bpy.data.libraries.load(str(blend), assets_only=True) as (src, _):
-        return {k: list(getattr(src, k)) for k in dir(src) if isinstance(getattr(src, k), list) and getattr(src, k)}
+        return {k: list(v) for k in dir(src) if isinstance(v := getattr(src, k), list) and v}
 
 
 def test_one_collection_asset_per_model_named_after_it(built):
-    archive, library, report, proc = built
+    _, library, report, proc = built
     assert proc.returncode == 1, proc.stderr  # the corrupt file
     assert proc.stdout.splitlines()[-3] == "5 of 6 converted (1 failed)"
     assert report["library"] == str(library.resolve()) and report["blender"] == bpy.app.version_string
@@ -129,12 +130,14 @@ def test_catalogs_tags_and_descriptions(built, addon):
     assert text["tiger"].startswith("Source: animals/tiger.x (DirectX .x, txt, 64-bit floats). 602 triangles")
     assert "9 meshes" in text["heli"] and "No animation." in text["heli"]
     assert "5 bones. Animation sets: Wave (48 frames, 2.00 s), Bob (48 frames, 2.00 s)." in text["sample"]
-    assert text["walker"].startswith("Source: people/walker.fpe, an FPS Creator / GameGuru entity over sample.x")
-    assert text["walker"].endswith("2 clip ranges as muted NLA strips. Entity: desc = Sample (walker); scale = 100.")
+    assert text["walker"].startswith("Source: people/walker.fpe, an FPS Creator / GameGuru entity over "
+                                     "sample.x")
+    assert text["walker"].endswith("2 clip ranges as muted NLA strips. Entity: desc = Sample (walker); "
+                                   "scale = 100.")
 
 
 def test_previews_show_the_model_as_a_render_of_the_import_does(built, addon, import_file):
-    archive, library, report, _ = built
+    _, library, report, _ = built
     preview = importlib.import_module(addon.__name__ + ".blender.preview")
     import_fpe = importlib.import_module(addon.__name__ + ".fpe.build").import_fpe
     options = importlib.import_module(addon.__name__ + ".importer.options").ImportOptions
@@ -170,7 +173,8 @@ def test_previews_show_the_model_as_a_render_of_the_import_does(built, addon, im
 def test_images_beside_the_blend_also_when_the_library_is_moved(built, tmp_path):
     _, library, report, _ = built
     assert (library / "animals" / "tiger.bmp").read_bytes()[:2] == b"BM"
-    assert (library / "people" / "checker.bmp").is_file() and not (library / "people" / "checker_1.bmp").exists()
+    assert (library / "people" / "checker.bmp").is_file()
+    assert not (library / "people" / "checker_1.bmp").exists()  # sample and walker share it
     pistol = by_name(report)["pistol"]
     assert any("gun.png" in w and "beside its .blend" in w for w in pistol["warnings"])
     moved = tmp_path / "elsewhere" / "lib"
@@ -222,8 +226,8 @@ def dump(objects, frame: int) -> dict:
                              np.round(np.array(b.matrix_local), 4).tolist()) for b in o.data.bones])
                   for o in obs if o.type == "ARMATURE"],
         "anim": anim, "actions": sorted(actions.items()),
-        "meshes": [(o.name, len(o.data.vertices), len(o.data.polygons), [m.name for m in o.data.materials if m])
-                   for o in obs if o.type == "MESH"],
+        "meshes": [(o.name, len(o.data.vertices), len(o.data.polygons),
+                    [m.name for m in o.data.materials if m]) for o in obs if o.type == "MESH"],
     }
 
 
@@ -245,7 +249,7 @@ def test_appending_an_asset_gives_what_importing_the_x_gives(built, addon, impor
 
 
 def test_the_contact_sheet_shows_every_asset(built, addon):
-    _, library, report, _ = built
+    library = built[1]
     png = importlib.import_module(addon.__name__ + ".common.png")
     sheet_mod = importlib.import_module(addon.__name__ + ".cli.contact_sheet")
     sheet = png.decode_png((library / "index.png").read_bytes())
@@ -273,17 +277,20 @@ def test_shards_make_the_library_of_one_run_and_a_second_run_skips_it(repo_root,
     common = ("--entities", "--no-previews", archive)
     procs = [x_convert(repo_root, "--asset-library", sharded, "--shard", f"{i}/2", *common, wait=False)
              for i in (1, 2)]
-    run = x_convert(repo_root, "--asset-library", whole, "--jobs", "2", "--report", tmp_path / "r.json", *common)
+    run = x_convert(repo_root, "--asset-library", whole, "--jobs", "2", "--report", tmp_path / "r.json",
+                    *common)
     outs = [p.communicate(timeout=600) for p in procs]
     assert run.returncode == 1 and [p.returncode for p in procs].count(1) == 1, outs
-    blends = {lib: sorted(p.relative_to(lib).as_posix() for p in lib.rglob("*.blend")) for lib in (whole, sharded)}
+    blends = {lib: sorted(p.relative_to(lib).as_posix() for p in lib.rglob("*.blend"))
+              for lib in (whole, sharded)}
     assert blends[whole] == blends[sharded] and len(blends[whole]) == 5
     cats = "blender_assets.cats.txt"
     assert (whole / cats).read_bytes() == (sharded / cats).read_bytes()
     for rel in blends[whole]:
         a, b = (listed_assets(lib / rel) for lib in (whole, sharded))
         assert a == b
-        ids = [load_asset(lib / rel, a["collections"][0], link=True).asset_data.catalog_id for lib in (whole, sharded)]
+        ids = [load_asset(lib / rel, a["collections"][0], link=True).asset_data.catalog_id
+               for lib in (whole, sharded)]
         assert ids[0] == ids[1] != "00000000-0000-0000-0000-000000000000"
     assert load_asset(whole / "animals/tiger.blend", "tiger", link=True).preview is None  # --no-previews
     records = json.loads((tmp_path / "r.json").read_text())["records"]
@@ -313,19 +320,20 @@ def test_register_adds_the_library_once_and_keeps_the_users_preferences(repo_roo
     child = {k: v for k, v in {**os.environ, **env}.items() if v}
     other = tmp_path / "other"
     other.mkdir()
-    subprocess.run([sys.executable, "-c", "import bpy, sys; bpy.context.preferences.view.ui_scale = 1.25; "
-                    "bpy.context.preferences.filepaths.asset_libraries.new(name='Other', directory=sys.argv[1]); "
-                    "bpy.ops.wm.save_userpref()", str(other)], env=child, check=True, timeout=300,
+    save = ("import bpy, sys; p = bpy.context.preferences; p.view.ui_scale = 1.25; "
+            "p.filepaths.asset_libraries.new(name='Other', directory=sys.argv[1]); "
+            "bpy.ops.wm.save_userpref()")
+    subprocess.run([sys.executable, "-c", save, str(other)], env=child, check=True, timeout=300,
                    capture_output=True)
     library = tmp_path / "lib"
     for _ in range(2):
-        proc = x_convert(repo_root, "--asset-library", library, "--no-previews", "--register", "Game", sample_x,
-                         env=env)
+        proc = x_convert(repo_root, "--asset-library", library, "--no-previews", "--register", "Game",
+                         sample_x, env=env)
         assert proc.returncode == 0, proc.stderr
         assert "register: " in proc.stdout and str(tmp_path / "user") in proc.stdout
-    read = subprocess.run([sys.executable, "-c", "import bpy; bpy.ops.wm.read_userpref(); p = bpy.context.preferences; "
-                           "print('PREFS', p.view.ui_scale, [(l.name, l.path, l.import_method) "
-                           "for l in p.filepaths.asset_libraries])"], env=child, check=True, timeout=300,
+    show = ("import bpy; bpy.ops.wm.read_userpref(); p = bpy.context.preferences; print('PREFS', "
+            "p.view.ui_scale, [(x.name, x.path, x.import_method) for x in p.filepaths.asset_libraries])")
+    read = subprocess.run([sys.executable, "-c", show], env=child, check=True, timeout=300,
                           capture_output=True, text=True)
     line = next(ln for ln in read.stdout.splitlines() if ln.startswith("PREFS"))
     assert line.startswith("PREFS 1.25 ")
