@@ -68,9 +68,11 @@ test: lint
 	done
 	@$(PYTHON) scripts/check_matrix.py $(MATRIX_CHECK) $(VERSIONS)
 
-# The main job on the bundled sample: codec info, an encoding conversion, import, .blend, preview.
+# The main job on the bundled sample: codec info, an encoding conversion, import, .blend, preview;
+# then a small asset library of the sample and its variants, with its contact sheet.
 demo: demo-setup
 	$(PY5) samples/main_job.py samples/sample.x
+	$(PY5) samples/library_demo.py
 
 package: setup
 	@mkdir -p $(BUILD)

@@ -88,3 +88,22 @@ def test_main_job_fails_on_a_missing_file(repo_root, xdir):
                           capture_output=True, text=True, check=False, timeout=600)
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "FAILED" in proc.stdout
+
+
+@pytest.mark.slow
+@pytest.mark.needs_importer
+def test_the_demo_ends_with_a_small_asset_library_and_its_sheet(repo_root, xdir):
+    demo = repo_root / "samples" / "library_demo.py"
+    proc = subprocess.run([sys.executable, str(demo), "--out", str(xdir)], capture_output=True, text=True,
+                          check=False, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "5 of 5 converted" in proc.stdout
+    library = xdir / "library"
+    assert sorted(p.relative_to(library).as_posix() for p in library.rglob("*.blend")) == [
+        "characters/sample.blend", "characters/sample_waving.blend", "variants/sample_bzip.blend",
+        "variants/sample_painted.blend", "variants/sample_still.blend"]
+    sheet = (library / "index.png").read_bytes()
+    assert sheet[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", sheet[16:24]) == (800, 592)
+    still = library / "variants" / "sample_still.blend"
+    with bpy.data.libraries.load(str(still), assets_only=True) as (src, _):
+        assert src.collections == ["sample_still"]
