@@ -26,6 +26,7 @@ from pathlib import Path
 
 import bpy
 
+from ..blender import preview
 from ..common.file_checks import check_start, not_regular
 from ..importer.options import ImportOptions
 from ..xfile_core import XFileError
@@ -84,26 +85,21 @@ def import_model(src: Path, import_kw: dict):
 
 
 def _preview(collection: bpy.types.Collection, size: int, samples: int, rec: Record) -> None:
-    from ..blender import preview
-
-    objects = list(collection.all_objects)
-    scene = bpy.context.scene
-    frame = preview.preview_frame(objects)
-    if frame is not None:
-        scene.frame_set(frame)
+    """Render the collection at the current frame into its preview; the seconds in the record."""
     try:
-        pixels, seconds = preview.render_pixels(scene, objects, size, samples)
+        pixels, seconds = preview.render_pixels(bpy.context.scene, list(collection.all_objects), size,
+                                                samples)
     except RuntimeError as e:
         if "nothing to render" not in str(e):
             raise
         rec.warnings.append("the model has no mesh to render: the asset has no preview")
         return
     preview.set_preview(collection, pixels)
-    rec.asset.update(preview_seconds=round(seconds, 3),
-                     frame=frame if frame is not None else scene.frame_current)
+    rec.asset["preview_seconds"] = round(seconds, 3)
 
 
 def _build(task: Task, rec: Record) -> None:
+    """Import, preview, asset data, images, staged save: the record gets what was made."""
     src, dst, entry = Path(task.src), Path(task.dst), task.asset
     if not src.exists():
         raise ConversionError("no such file")
@@ -115,8 +111,12 @@ def _build(task: Task, rec: Record) -> None:
     collection, result, model, entity = import_model(src, task.import_kw)
     rec.warnings = list(result.warnings)
     summary = summarize(collection, entry["source"], model, entity)
+    frame = preview.preview_frame(collection.all_objects)
+    if frame is not None:
+        bpy.context.scene.frame_set(frame)
     rec.asset = {"name": collection.name, **catalog_entry(entry["catalog"]), "tags": tags(summary),
-                 "description": description(summary), "preview_seconds": None}
+                 "description": description(summary), "frame": bpy.context.scene.frame_current,
+                 "preview_seconds": None}
     if entry["previews"]:
         _preview(collection, entry["size"], entry["samples"], rec)
     collection.asset_mark()

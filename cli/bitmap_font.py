@@ -70,12 +70,15 @@ def text_width(text: str, scale: int = 1) -> int:
     return max(0, len(text) * ADVANCE - (ADVANCE - WIDTH)) * scale
 
 
-def fit(text: str, width: int, scale: int = 1) -> str:
-    """``text``, cut with ``..`` at the end when it would be wider than ``width`` pixels."""
+def fit(text: str, width: int, scale: int = 1, keep_end: bool = False) -> str:
+    """``text``, cut with ``..`` when it would be wider than ``width`` pixels: at the end, or
+    with ``keep_end`` at the start (a path's file name matters more than its first folders)."""
     room = (width // scale + (ADVANCE - WIDTH)) // ADVANCE
     if len(text) <= room:
         return text
-    return text[:max(0, room - 2)] + ".." if room >= 2 else text[:room]
+    if room < 2:
+        return text[len(text) - room:] if keep_end else text[:room]
+    return ".." + text[len(text) - room + 2:] if keep_end else text[:room - 2] + ".."
 
 
 def draw(canvas: np.ndarray, text: str, x: int, y: int, color: tuple[int, int, int], scale: int = 1) -> None:

@@ -125,8 +125,8 @@ def compose(tiles: list[Tile], preview_size: int = 256) -> np.ndarray:
         name = bitmap_font.fit(t.name, grid.tile, grid.scale)
         bitmap_font.draw(sheet, name, x, top, NAME_COLOR, grid.scale)
         if grid.lines > 1:
-            bitmap_font.draw(sheet, bitmap_font.fit(t.path, grid.tile, grid.scale), x, top + line,
-                             PATH_COLOR, grid.scale)
+            path = bitmap_font.fit(t.path, grid.tile, grid.scale, keep_end=True)
+            bitmap_font.draw(sheet, path, x, top + line, PATH_COLOR, grid.scale)
     return sheet
 
 

@@ -33,11 +33,12 @@ CORPUS_FILES = {
     "props/pistol.x": "blitz3d/_release/samples/zenith/scare/models/pistol/pistol.x",
     "props/air/heli.x": "directx-sdk-legacy-samples/Media/misc/heli.x",  # a hierarchy of nine meshes
 }
+LOCATOR = b"xof 0303txt 0032\nFrame Locator { FrameTransformMatrix { 1,0,0,0, 0,1,0,0, 0,0,1,0, 0,2,0,1;; } }"
 ENTITY = ";header\ndesc = Sample (walker)\nmodel = sample.x\nscale = 100\nanim0 = 0,4800\nanim1 = 4800,9600\n"
 SIZE, SAMPLES = 96, 4
 TAGS = {"tiger": ["static", "textured", "txt"], "pistol": ["animated", "skinned", "txt"],
         "heli": ["static", "txt"], "sample": ["animated", "skinned", "textured", "txt"],
-        "walker": ["animated", "skinned", "textured", "txt", "entity"]}
+        "walker": ["animated", "skinned", "textured", "txt", "entity"], "locator": ["static", "txt"]}
 
 
 def make_archive(root: Path, corpus: Path, samples: Path) -> Path:
@@ -50,6 +51,7 @@ def make_archive(root: Path, corpus: Path, samples: Path) -> Path:
     for name in ("sample.x", "checker.bmp"):
         shutil.copy(samples / name, root / "people" / name)
     (root / "people" / "walker.fpe").write_text(ENTITY, encoding="ascii")
+    (root / "props" / "locator.x").write_bytes(LOCATOR)  # a frame and no mesh: an asset without a preview
     (root / "broken").mkdir()
     (root / "broken" / "corrupt.x").write_bytes(b"xof 0303txt 0032\nFrame f { FrameTransformMatrix { 1.0, 2")
     return root
@@ -96,7 +98,7 @@ def listed_assets(blend: Path) -> dict[str, list[str]]:
 def test_one_collection_asset_per_model_named_after_it(built):
     _, library, report, proc = built
     assert proc.returncode == 1, proc.stderr  # the corrupt file
-    assert proc.stdout.splitlines()[-3] == "5 of 6 converted (1 failed)"
+    assert proc.stdout.splitlines()[-3] == "6 of 7 converted (1 failed)"
     assert report["library"] == str(library.resolve()) and report["blender"] == bpy.app.version_string
     failed = [r for r in report["records"] if r["status"] == "failed"]
     assert [Path(r["input"]).name for r in failed] == ["corrupt.x"] and "corrupt.x:2:" in failed[0]["reason"]
@@ -104,11 +106,13 @@ def test_one_collection_asset_per_model_named_after_it(built):
     assert sorted(assets) == sorted(TAGS)
     where = {name: Path(r["output"]).relative_to(library).as_posix() for name, r in assets.items()}
     assert where == {"tiger": "animals/tiger.blend", "pistol": "props/pistol.blend",
+                     "locator": "props/locator.blend",
                      "heli": "props/air/heli.blend", "sample": "people/sample.blend",
                      "walker": "people/walker.blend"}
     for name, rel in where.items():
         assert listed_assets(library / rel) == {"collections": [name]}
-        assert assets[name]["asset"]["preview_seconds"] > 0
+        assert (assets[name]["asset"]["preview_seconds"] is None) == (name == "locator")
+    assert "the model has no mesh to render: the asset has no preview" in assets["locator"]["warnings"]
     assert not [p for p in library.rglob("*") if p.name.startswith(".xtmp")]  # nothing half-written
 
 
@@ -144,6 +148,9 @@ def test_previews_show_the_model_as_a_render_of_the_import_does(built, addon, im
     for name, rec in by_name(report).items():
         col = load_asset(Path(rec["output"]), name, link=True)
         px = preview.preview_pixels(col)
+        if name == "locator":  # nothing to render
+            assert px is None
+            continue
         assert px is not None and px.shape == (SIZE, SIZE, 4) and col.preview.is_image_custom, name
         # The same model imported here and rendered at the same frame with the same settings.
         bpy.ops.wm.read_homefile(use_empty=True)
@@ -253,12 +260,12 @@ def test_the_contact_sheet_shows_every_asset(built, addon):
     png = importlib.import_module(addon.__name__ + ".common.png")
     sheet_mod = importlib.import_module(addon.__name__ + ".cli.contact_sheet")
     sheet = png.decode_png((library / "index.png").read_bytes())
-    grid = sheet_mod.layout(5, SIZE)
+    grid = sheet_mod.layout(6, SIZE)
     assert sheet.shape == (grid.size[1], grid.size[0], 4)
     preview = importlib.import_module(addon.__name__ + ".blender.preview")
     # The tiles in the order of the .blend files' paths, each its asset's preview.
     order = ["animals/tiger.blend", "people/sample.blend", "people/walker.blend", "props/air/heli.blend",
-             "props/pistol.blend"]
+             "props/locator.blend", "props/pistol.blend"]
     for i, rel in enumerate(order):
         name = Path(rel).stem
         pixels = preview.preview_pixels(load_asset(library / rel, name, link=True))
@@ -266,7 +273,8 @@ def test_the_contact_sheet_shows_every_asset(built, addon):
         tile = sheet[y:y + grid.tile, x:x + grid.tile, :3]
         assert np.array_equal(tile, sheet_mod.tile_image(pixels, grid.tile)), rel
         grey = np.array(sheet_mod.TILE_BACKGROUND)
-        assert (np.abs(tile.astype(int) - grey).max(axis=2) > 8).mean() > 0.03, rel  # not an empty tile
+        drawn = (np.abs(tile.astype(int) - grey).max(axis=2) > 8).mean()
+        assert drawn > 0.03 if name != "locator" else drawn == 0, rel  # a model, or an empty tile
         label = sheet[y + grid.tile:y + grid.cell[1] - sheet_mod.PAD, x:x + grid.tile, :3]
         assert (label == sheet_mod.NAME_COLOR).all(axis=2).any(), rel  # and its name under it
 
@@ -283,7 +291,7 @@ def test_shards_make_the_library_of_one_run_and_a_second_run_skips_it(repo_root,
     assert run.returncode == 1 and [p.returncode for p in procs].count(1) == 1, outs
     blends = {lib: sorted(p.relative_to(lib).as_posix() for p in lib.rglob("*.blend"))
               for lib in (whole, sharded)}
-    assert blends[whole] == blends[sharded] and len(blends[whole]) == 5
+    assert blends[whole] == blends[sharded] and len(blends[whole]) == 6
     cats = "blender_assets.cats.txt"
     assert (whole / cats).read_bytes() == (sharded / cats).read_bytes()
     for rel in blends[whole]:
@@ -298,9 +306,9 @@ def test_shards_make_the_library_of_one_run_and_a_second_run_skips_it(repo_root,
     # Run again: what is there is skipped, the catalogs stay, the sheet still shows everything.
     before = (whole / cats).read_bytes()
     again = x_convert(repo_root, "--asset-library", whole, *common)
-    assert again.returncode == 1 and "0 of 6 converted (5 skipped, 1 failed)" in again.stdout, again.stderr
+    assert again.returncode == 1 and "0 of 7 converted (6 skipped, 1 failed)" in again.stdout, again.stderr
     assert (whole / cats).read_bytes() == before
-    assert "sheets: 5 assets in" in again.stdout
+    assert "sheets: 6 assets in" in again.stdout
 
 
 @pytest.mark.skipif(bpy.app.version >= (5, 0, 0), reason="4.x refuses; 5.x registers (the test below)")

@@ -58,6 +58,9 @@ def test_fit_cuts_long_names_to_the_width():
     assert cut.endswith("..") and bitmap_font.text_width(cut, 1) <= 128
     assert bitmap_font.text_width(bitmap_font.fit("A" * 80, 128, 1)[:-2] + "AAA", 1) > 128
     assert bitmap_font.text_width("AB", 3) == (2 * 4 - 1) * 3
+    path = bitmap_font.fit("a/very/long/path/to/the/model.blend", 64, 1)
+    tail = bitmap_font.fit("a/very/long/path/to/the/model.blend", 64, 1, keep_end=True)
+    assert (path, tail) == ("a/very/long/pa..", "..he/model.blend")  # 16 characters: 63 pixels
 
 
 def test_layout_grows_square_and_shrinks_tiles():
