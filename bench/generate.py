@@ -144,3 +144,21 @@ def write_bench_files(
             write_file(path, scene, fmt, 32)
         paths[fmt] = path
     return paths
+
+
+def write_model_set(outdir: str | os.PathLike, count: int = 300, folders: int = 10) -> list[Path]:
+    """``count`` small, different models in ``folders`` folders (an archive in miniature, for the
+    asset library benchmark): grids of 200 to 4,000 triangles, every third one skinned (8 bones)
+    and animated (48 keys), in text and binary by turns. Files already there are kept."""
+    outdir = Path(outdir)
+    paths = []
+    for i in range(count):
+        folder = outdir / f"group{i % folders:02d}"
+        folder.mkdir(parents=True, exist_ok=True)
+        skinned = i % 3 == 0
+        path = folder / f"{'rig' if skinned else 'grid'}{i:04d}.x"
+        if not path.exists():
+            scene = grid_scene(200 + (i * 379) % 3800, skinned=skinned, bones=8, keys=48)
+            write_file(path, scene, "bin" if i % 2 else "txt", 32)
+        paths.append(path)
+    return paths
