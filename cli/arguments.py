@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 
 from ..xfile_core.header import FORMATS
@@ -162,6 +163,8 @@ def library_usage_error(args: argparse.Namespace) -> str:
     for given, flag in ((args.output, "-o/--output"), (args.to, "--to"), (args.out_dir, "--out-dir")):
         if given:
             return f"--asset-library writes .blend files into its own folder: {flag} does not go with it"
+    if os.path.exists(args.asset_library) and not os.path.isdir(args.asset_library):
+        return f"--asset-library: {args.asset_library} is a file, not a folder"
     low, high = PREVIEW_SIZES
     if not low <= args.preview_size <= high:
         return f"--preview-size takes {low} to {high} pixels"

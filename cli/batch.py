@@ -40,8 +40,12 @@ def main(argv: list[str]) -> int:
         print(f"x_convert: {usage}", file=sys.stderr)
         return 2
     for folder in (args.out_dir, args.asset_library):
-        if folder:
-            Path(folder).mkdir(parents=True, exist_ok=True)
+        try:
+            if folder:
+                Path(folder).mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            print(f"x_convert: cannot make the folder {folder}: {e.strerror or e}", file=sys.stderr)
+            return 2
     # Files changed since (this run's, or someone else's meanwhile) are never replaced by files
     # written beside an output; the margin covers the file system's coarser clock.
     since = time.time_ns() - 50_000_000

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import bpy
 
+from ..xfile_core.errors import XFileError
 from .catalogs import LOCK_FILE, CatalogError, merge
 from .file_lock import locked
 from .plan import Record
@@ -39,12 +40,15 @@ def finish(args: argparse.Namespace, records: list[Record]) -> tuple[list[str], 
         added = merge(library, catalogs)
         lines.append(f"catalogs: {len(catalogs)} folders with assets, {added} new catalogs in "
                      f"{library / 'blender_assets.cats.txt'}")
-    except CatalogError as e:
-        errors.append(str(e))
-    with locked(library / LOCK_FILE):
-        sheets, shown = write_sheets(library, args.preview_size)
-    lines.append(f"sheets: {shown} assets in {sheets[0]}" + (f" and {len(sheets) - 1} folder sheets"
-                                                              if len(sheets) > 1 else ""))
+    except (CatalogError, OSError, XFileError) as e:
+        errors.append(f"the catalogs could not be merged: {e}")
+    try:
+        with locked(library / LOCK_FILE):
+            sheets, shown = write_sheets(library, args.preview_size)
+        lines.append(f"sheets: {shown} assets in {sheets[0]}" + (f" and {len(sheets) - 1} folder sheets"
+                                                                  if len(sheets) > 1 else ""))
+    except (OSError, XFileError) as e:  # a full disk, a folder that cannot be written
+        errors.append(f"the contact sheets could not be written: {e}")
     if args.register:
         from ..blender.asset_prefs import register
 

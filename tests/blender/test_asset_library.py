@@ -348,3 +348,18 @@ def test_register_adds_the_library_once_and_keeps_the_users_preferences(repo_roo
     libs = ast.literal_eval(line.split(" ", 2)[2])
     assert [lb[:2] for lb in libs if lb[0] == "Other"] == [("Other", str(other))]  # kept
     assert [lb for lb in libs if lb[0] == "Game"] == [("Game", str(library.resolve()), "APPEND")]  # once
+
+
+def test_a_catalog_file_blender_would_not_read_is_left_as_it_is(repo_root, sample_x, tmp_path):
+    library, archive = tmp_path / "lib", tmp_path / "in"
+    library.mkdir()
+    cats = library / "blender_assets.cats.txt"
+    cats.write_text("my notes, not catalogs\n", encoding="utf-8")
+    (archive / "people").mkdir(parents=True)
+    for name in ("sample.x", "checker.bmp"):
+        shutil.copy(sample_x.parent / name, archive / "people" / name)
+    proc = x_convert(repo_root, "--asset-library", library, "--no-previews", archive)
+    assert proc.returncode == 1 and "1 of 1 converted" in proc.stdout
+    assert "the catalogs could not be merged" in proc.stderr and "left as it is" in proc.stderr
+    assert cats.read_text(encoding="utf-8") == "my notes, not catalogs\n"
+    assert (library / "people" / "sample.blend").is_file() and (library / "index.png").is_file()

@@ -85,8 +85,10 @@ def test_shards_name_every_file_as_one_run_does(tree, tmp_path):
                and "guard" in src)
 
 
-def test_flags_that_do_not_go_with_a_library():
+def test_flags_that_do_not_go_with_a_library(tmp_path):
     parse = build_parser().parse_args
+    (tmp_path / "file").write_text("")
+    assert "is a file, not a folder" in usage_error(parse(["--asset-library", str(tmp_path / "file"), "a.x"]))
     assert "--out-dir" in usage_error(parse(["--asset-library", "o", "--out-dir", "d", "a.x"]))
     assert "--to" in usage_error(parse(["--asset-library", "o", "--to", ".glb", "a.x"]))
     assert "-o/--output" in usage_error(parse(["--asset-library", "o", "-o", "b.blend", "a.x"]))
