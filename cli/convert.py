@@ -61,9 +61,9 @@ def convert_task(task: Task, verbose: bool = False) -> Record:
     rec = Record(task.src, task.dst, "ok")
     try:
         with quiet_stdout(not verbose):
-            rec.warnings, rec.counts = convert(Path(task.src), Path(task.dst), task.fmt, task.float_size,
-                                               task.import_kw, task.export_kw, task.target, task.path_mode,
-                                               task_policy(task))
+            rec.warnings, rec.infos, rec.counts = convert(
+                Path(task.src), Path(task.dst), task.fmt, task.float_size, task.import_kw, task.export_kw,
+                task.target, task.path_mode, task_policy(task))
     except ConversionError as e:
         rec.status, rec.reason = "failed", str(e)
     except Exception as e:  # one broken file must not stop the batch; the traceback says where
@@ -75,8 +75,9 @@ def convert_task(task: Task, verbose: bool = False) -> Record:
 
 def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import_kw: dict | None = None,
             export_kw: dict | None = None, target: str = "D3DX", path_mode: str = "AUTO",
-            policy: WritePolicy | None = None) -> tuple[list[str], dict[str, int]]:
-    """Convert one file; returns (warnings, counts), raises ConversionError with the reason to print.
+            policy: WritePolicy | None = None) -> tuple[list[str], list[str], dict[str, int]]:
+    """Convert one file; returns (warnings, info lines, counts), raises ConversionError with the
+    reason to print.
 
     ``policy``: what files written beside the output (copied images, a glTF's ``.bin``) may
     replace (write_policy; by default nothing but identical copies)."""
@@ -107,9 +108,9 @@ def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import
         if s_ext == d_ext == X_EXT:
             return _x_to_x(src, dst, fmt, float_size, path_mode, policy)
         bpy.ops.wm.read_homefile(use_empty=True)
-        warnings, counts = _load(src, import_kw or {})
-        more, written = _save(dst, fmt, float_size, export_kw or {}, target, path_mode, policy)
-        return warnings + more, written or counts
+        warnings, infos, counts = _load(src, import_kw or {})
+        more, more_infos, written = _save(dst, fmt, float_size, export_kw or {}, target, path_mode, policy)
+        return warnings + more, infos + more_infos, written or counts
     except (XFileError, OSError, OutputError) as e:
         raise ConversionError(str(e)) from e
     except RuntimeError as e:  # a Blender operator failed; its report is the message
@@ -153,7 +154,7 @@ def tree_counts(objects) -> dict[str, int]:
 
 
 def _x_to_x(src: Path, dst: Path, fmt: str, float_size: int, path_mode: str = "AUTO",
-            policy: WritePolicy | None = None) -> tuple[list[str], dict[str, int]]:
+            policy: WritePolicy | None = None) -> tuple[list[str], list[str], dict[str, int]]:
     from ..xfile_core import read_tree, write_tree
     from .textures import rewrite_textures
 
@@ -162,10 +163,10 @@ def _x_to_x(src: Path, dst: Path, fmt: str, float_size: int, path_mode: str = "A
     tree = read_tree(str(src))
     notes = rewrite_textures(tree, src, dst, path_mode, policy or WritePolicy())
     write_tree(str(dst), tree, format=fmt, float_size=float_size)
-    return list(getattr(tree, "warnings", [])) + notes, tree_counts(tree.objects)
+    return list(getattr(tree, "warnings", [])) + notes, [], tree_counts(tree.objects)
 
 
-def _load(src: Path, import_kw: dict) -> tuple[list[str], dict[str, int]]:
+def _load(src: Path, import_kw: dict) -> tuple[list[str], list[str], dict[str, int]]:
     ext = src.suffix.lower()
     if ext in (X_EXT, FPE_EXT):
         from ..fpe.build import import_fpe
@@ -177,7 +178,7 @@ def _load(src: Path, import_kw: dict) -> tuple[list[str], dict[str, int]]:
         obs = result.objects
         counts = {"objects": len(obs), "meshes": sum(o.type == "MESH" for o in obs),
                   "armatures": sum(o.type == "ARMATURE" for o in obs)}
-        return list(result.warnings), counts
+        return list(result.warnings), list(result.infos), counts
     if ext == ".blend":
         bpy.ops.wm.open_mainfile(filepath=str(src))
     elif ext in (".glb", ".gltf"):
@@ -186,11 +187,12 @@ def _load(src: Path, import_kw: dict) -> tuple[list[str], dict[str, int]]:
         bpy.ops.import_scene.fbx(filepath=str(src))
     elif ext == ".obj":
         bpy.ops.wm.obj_import(filepath=str(src))
-    return [], {}
+    return [], [], {}
 
 
 def _save(dst: Path, fmt: str, float_size: int, export_kw: dict, target: str = "D3DX",
-          path_mode: str = "AUTO", policy: WritePolicy | None = None) -> tuple[list[str], dict[str, int]]:
+          path_mode: str = "AUTO",
+          policy: WritePolicy | None = None) -> tuple[list[str], list[str], dict[str, int]]:
     ext = dst.suffix.lower()
     policy = policy or WritePolicy()
     if ext == X_EXT:
@@ -201,7 +203,7 @@ def _save(dst: Path, fmt: str, float_size: int, export_kw: dict, target: str = "
         options = options_for(target, format=fmt, float_size=float_size, path_mode=path_mode, **export_kw)
         result = export_file(bpy.context, str(dst), options, policy)
         counts = {k: getattr(result, k) for k in ("frames", "meshes", "vertices", "faces", "materials")}
-        return list(result.warnings), counts
+        return list(result.warnings), list(result.infos), counts
     from .outputs import Staged
 
     # Blender's exporters write in place: to a temporary name here, checked, then renamed.
@@ -220,4 +222,4 @@ def _save(dst: Path, fmt: str, float_size: int, export_kw: dict, target: str = "
         staged.commit()
     finally:
         staged.discard()
-    return [], {}
+    return [], [], {}

@@ -53,6 +53,7 @@ class Record:
     warnings: list[str] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
+    infos: list[str] = field(default_factory=list)  # what the importer and exporter chose (--verbose)
 
 
 def strip_encoding(stem: str) -> str:

@@ -19,6 +19,9 @@ def print_record(rec: Record, verbose: bool = False) -> None:
     shown = rec.warnings if verbose or len(rec.warnings) <= MAX_WARNINGS else rec.warnings[:MAX_WARNINGS - 1]
     for w in shown:
         print(f"warning {rec.input}: {w}", file=sys.stderr)
+    if verbose:
+        for line in rec.infos:
+            print(f"info {rec.input}: {line}", file=sys.stderr)
     if len(shown) < len(rec.warnings):
         print(f"warning {rec.input}: {len(rec.warnings) - len(shown)} more warnings "
               "(--report or --verbose lists them all)", file=sys.stderr)

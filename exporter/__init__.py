@@ -23,7 +23,8 @@ from .options import ExportOptions
 
 @dataclass
 class ExportResult:
-    """What one export wrote, and the warnings to report (each distinct one once)."""
+    """What one export wrote, the warnings to report (each distinct one once) and the info lines
+    (what the export chose: matrix keys, the sets written, a timeline's clip ranges)."""
 
     filepath: str
     warnings: list[str] = field(default_factory=list)
@@ -34,19 +35,25 @@ class ExportResult:
     vertices: int = 0
     faces: int = 0
     materials: int = 0
+    infos: list[str] = field(default_factory=list)
 
 
 class _Warnings(Lines):
     """Warnings, each once, in first-seen order.
 
     Changed names are collected in ``renames`` and become one line at :meth:`finish`
-    (five cubes named ``Cube.000``.. would otherwise give nine warnings).
+    (five cubes named ``Cube.000``.. would otherwise give nine warnings). Info lines, which
+    tell what the export chose rather than what it lost, go to :meth:`info` (each once too).
     """
 
     def __init__(self) -> None:
         super().__init__()
         self.renames: list[tuple[str, str, str, str]] = []
+        self.infos = Lines()
         self._summed = 0
+
+    def info(self, line: str) -> None:
+        self.infos(line)
 
     def renamed(self, kind: str, name: str, out: str, why: str) -> None:
         self.renames.append((kind, name, out, why))
@@ -96,6 +103,8 @@ def gather_scene(context, filepath: str, options: ExportOptions, warn=None,
     wm = getattr(context, "window_manager", None)
     build = scene_mod.SceneBuild(context, options, os.path.dirname(path), warn,
                                  policy=policy or WritePolicy())
+    if isinstance(warn, _Warnings):
+        build.info = warn.info
     if wm is not None:
         wm.progress_begin(0, max(len(objects), 1))
         build.progress = wm.progress_update
@@ -147,4 +156,4 @@ def export_file(context, filepath: str, options: ExportOptions,
         fpe.write_entities(scene.chosen_objects(context, options), path, warn)
     s = build.stats
     return ExportResult(path, list(warn), list(warn.renames), s.frames, s.meshes, s.vertices, s.faces,
-                        s.materials)
+                        s.materials, list(warn.infos))

@@ -477,7 +477,7 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     if one_timeline and model.animation_sets:
         from .clips import clip_ranges, clips_line
 
-        build.warn(clips_line(clip_ranges(model), fps))
+        build.info(clips_line(clip_ranges(model), fps))
 
 
 def _on_one_timeline(wanted: dict, span: tuple[int, int], name: str, between: list) -> dict:

@@ -66,6 +66,7 @@ class SceneBuild:
     x_dir: str
     warn: Callable[[str], None]
     progress: Callable[[int], None] = lambda i: None
+    info: Callable[[str], None] = lambda line: None  # what the export chose (ExportResult.infos)
     conv_inv: np.ndarray = field(init=False)
     points: np.ndarray = field(init=False)
     flip: bool = field(init=False)

@@ -449,6 +449,8 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
             return {'CANCELLED'}
         finally:
             wm.progress_end()
+        for line in result.infos:
+            self.report({'INFO'}, line)
         _reasons([], dict.fromkeys(result.warnings), self.report)
         return {'FINISHED'}
 

@@ -173,13 +173,15 @@ def test_sidecar_and_report_give_the_ranges(sample):
     doc = json.loads((sample["on"].parent / "sample.clips.json").read_text(encoding="utf-8"))
     assert doc == {"fps": round(sample["fps"]),
                    "clips": {name: {"x": first, "y": last} for name, first, last in ranges}}
-    (line,) = clip_line(sample["result_on"].warnings)
+    # The ranges are information, not a loss: an info line, never a warning.
+    (line,) = clip_line(sample["result_on"].infos)
+    assert clip_line(sample["result_on"].warnings) == []
     assert line.endswith(": " + ", ".join(f"{n} {a}-{b}" for n, a, b in ranges))
     assert f"at {round(sample['fps'])} fps" in line and line.startswith("2 animation sets")
 
 
 def test_without_the_option_nothing_changes(sample):
-    assert clip_line(sample["result_off"].warnings) == []
+    assert clip_line(sample["result_off"].warnings + sample["result_off"].infos) == []
     assert not (sample["off"].parent / "plain.clips.json").exists()
     ranges = set_ranges(sample["off"])
     assert [r[1] for r in ranges] == [0, 0]  # both sets from their own start, in ticks
@@ -243,7 +245,8 @@ def test_blender_made_actions_start_after_each_other(addon, tmp_path):
     assert set_ranges(path) == [("Slide", 1, 10), ("Lift", 11, 31)]
     doc = json.loads((tmp_path / "box.clips.json").read_text(encoding="utf-8"))
     assert doc["clips"] == {"Slide": {"x": 1, "y": 10}, "Lift": {"x": 11, "y": 31}}
-    assert clip_line(result.warnings)[0].endswith(": Slide 1-10, Lift 11-31")
+    assert clip_line(result.infos)[0].endswith(": Slide 1-10, Lift 11-31")
+    assert clip_line(result.warnings) == []
 
 
 def test_targets_and_command_line(addon):
@@ -257,3 +260,29 @@ def test_targets_and_command_line(addon):
     assert cli.animation_options(parse(["a.blend", "--one-timeline"]))[1]["one_timeline"] is True
     assert cli.animation_options(parse(["a.blend", "--no-one-timeline"]))[1]["one_timeline"] is False
     assert "one_timeline" not in cli.animation_options(parse(["a.blend"]))[1]  # the target decides
+
+
+def test_the_ranges_are_info_for_the_operator_and_x_convert(addon, tmp_path, capfd):
+    """The operator reports the timeline line as INFO; x_convert keeps it in --report's record
+    (``infos``) and prints it with --verbose, never as a warning."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    ob = cube_object("Box")
+    ob.keyframe_insert("location", frame=1)
+    ob.location = (1, 2, 3)
+    ob.keyframe_insert("location", frame=10)
+    capfd.readouterr()
+    assert bpy.ops.export_scene.directx_x(filepath=str(tmp_path / "op.x"), one_timeline=True,
+                                          time_base="FRAMES") == {'FINISHED'}
+    out = capfd.readouterr()
+    lines = [ln for ln in (out.out + out.err).splitlines() if "on one timeline" in ln]
+    assert len(lines) == 1 and lines[0].startswith("Info: 1 animation set on one timeline")
+    blend = tmp_path / "box.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    report = tmp_path / "r.json"
+    assert addon.cli.main([str(blend), "--target", "IRRLICHT", "-o", str(tmp_path / "box.x"),
+                           "--report", str(report), "--verbose"]) == 0
+    err = capfd.readouterr().err
+    (record,) = json.loads(report.read_text(encoding="utf-8"))["records"]
+    assert clip_line(record["infos"]) and clip_line(record["warnings"]) == []
+    assert f"info {blend}: 1 animation set on one timeline" in err
+    assert "warning" not in err
