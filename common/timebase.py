@@ -11,9 +11,9 @@ fitted into them.
   integer and the smallest step between keys is 1 (59 of 88 real files: FPS Creator, Dark
   Basic, Blitz3D; no exporter writes 4800 keys a second); else the DirectX default of 4800
   ticks per second.
-- A regular grid: the greatest common divisor of the key times, when it gives a frame rate
-  Blender can play (1..240 fps); else the most common step between keys, whose off-grid keys
-  keep their fractional frames. Nothing is rounded.
+- A regular grid (:func:`frame_grid`): the coarsest of the key times' greatest common divisor
+  and their most common steps that Blender can play (1..240 fps) and that holds at least 3/4
+  of the keys; off-grid keys keep their fractional frames. Nothing is rounded.
 """
 
 from __future__ import annotations
@@ -90,26 +90,51 @@ def choose_key_unit(file_tps: int | None, times: list[np.ndarray], mode: str = "
 
 
 def frame_grid(times: list[np.ndarray], ticks_per_second: float) -> tuple[float, str] | None:
-    """(step in ticks, how found) of a regular grid the keys sit on whose frame rate
-    ``ticks_per_second / step`` Blender can play, or None when there is none."""
+    """(step in ticks, what it holds, for the info line) of the regular grid the keys sit on whose
+    frame rate ``ticks_per_second / step`` Blender can play, or None when there is none.
+
+    A key one tick before another is the exporter's partner of a constant step (it holds the
+    old value up to the change): it is not counted. The candidates are the greatest common
+    divisor of the other key times and the three most common steps between keys; the coarsest
+    playable one that holds at least 3/4 of them wins, so a few keys between frames (one
+    half-frame key among 24-fps keys) keep fractional frames instead of doubling the rate,
+    while keys that are all on a finer grid (a true 48-fps file) keep it."""
     ints = [np.asarray(t, dtype=np.int64) for t in times
             if len(t) and np.all(np.asarray(t) == np.round(np.asarray(t, dtype=np.float64)))]
     if not ints or len(ints) != len(times):
         return None
     allt = np.unique(np.concatenate(ints))
-    g = int(np.gcd.reduce(allt)) if len(allt) else 0
-    if g > 0 and MIN_FPS <= ticks_per_second / g <= MAX_FPS:
-        return float(g), "every key"
+    considered = allt[~np.isin(allt + 1, allt)]
+    if not len(considered):
+        return None
     steps: Counter = Counter()
     for t in ints:
-        d = np.diff(np.unique(t))
+        d = np.diff(t[np.isin(t, considered)])
         steps.update(d[d > 0].tolist())
-    for step, _ in steps.most_common(3):
+    common = [int(s) for s, _ in steps.most_common(3)]
+    g = int(np.gcd.reduce(considered))
+    candidates = sorted({s for s in [g, *common] if s > 0 and MIN_FPS <= ticks_per_second / s <= MAX_FPS},
+                        reverse=True)
+    n = len(considered)
+    for step in candidates:
+        on = int(np.count_nonzero(considered % step == 0))
+        if on * 4 >= n * 3:
+            return float(step), _grid_note(step, on, n)
+    # No grid holds 3/4 of the keys: the most common step still sets the rate when it holds half.
+    for step in common:
         if MIN_FPS <= ticks_per_second / step <= MAX_FPS:
-            on = np.count_nonzero(allt % step == 0)
-            if on * 2 >= len(allt):
-                return float(step), f"{on} of {len(allt)} key times"
+            on = int(np.count_nonzero(considered % step == 0))
+            if on * 2 >= n:
+                return float(step), _grid_note(step, on, n)
     return None
+
+
+def _grid_note(step: int, on: int, n: int) -> str:
+    if on == n:
+        return f"every key time is on its {step:g}-tick grid of whole frames"
+    off = n - on
+    return (f"{on} of {n} key times are on its {step:g}-tick grid of whole frames; "
+            f"{off} keep{'s' if off == 1 else ''} a fractional frame")
 
 
 def on_whole_frames(times: list[np.ndarray], frames_per_tick: float) -> bool:

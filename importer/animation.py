@@ -398,7 +398,7 @@ def _set_scene_rate(build: ImportBuild, base: timebase.KeyTimeUnit) -> tuple[flo
     step, how = grid
     rate = timebase.playable_rate(tps / step)
     render.fps, render.fps_base = timebase.scene_rate(rate)
-    return rate / tps, f"scene set to {rate:g} fps so that {how} on a {step:g}-tick grid land on whole frames"
+    return rate / tps, f"scene set to {rate:g} fps: {how}"
 
 
 def build_actions(build: ImportBuild) -> list[bpy.types.Action]:

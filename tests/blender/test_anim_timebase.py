@@ -120,7 +120,8 @@ def test_off_grid_keys_keep_fractional_frames(importer, clean_scene):
     result = importer.import_scene(bpy.context, one_frame_scene(keys), importer.ImportOptions())
     assert scene_fps() == 30  # the most common step, 160 ticks
     assert key_frames(bpy.data.objects["Door"]) == pytest.approx([0, 1, 2, 3, 490 / 160])
-    assert any("4 of 5 key times on a 160-tick grid" in i for i in result.infos)
+    assert any("30 fps: 4 of 5 key times are on its 160-tick grid of whole frames; 1 keeps a fractional "
+               "frame" in i for i in result.infos)
 
 
 def test_frame_rate_option_off_keeps_the_scene_rate(importer, clean_scene):
