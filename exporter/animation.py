@@ -1,15 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Animation -> AnimationSets with the keys that exist (issue 8).
 
-Which times: per bone (or object), the union of its own transform F-curves' key times
-(keys the importer added between the file's keys, type GENERATED, left out), and the whole
-frames inside segments that are not linear (Bezier and the like: the file can only
-interpolate linearly), except segments that hold one value throughout (equal keys, and level
-handles where Bezier): their end keys say it all, however far apart. *Sample every frame*
-(``ExportOptions.sample_every_frame``) writes every whole frame of the set's range instead,
-for rigs that constraints, IK or drivers move; objects whose F-curves do not say what plays
-(playing NLA strips, drivers) are sampled at every frame anyway. :func:`key_frames` is the
-one place that decides.
+Which times: key_times.py. Which sets, and how each is made the only thing that plays:
+action_sets.py.
 
 What is written is what plays at those times: the transform F-curves are evaluated and
 composed as Blender does (fcurve_pose.py), with no depsgraph evaluation per frame; objects
@@ -23,11 +16,6 @@ properties, importer/animation.py): frame numbers stay frame numbers, ticks keep
 and the file's AnimTicksPerSecond comes back (or stays absent). A new action is written at
 4800 ticks per second with AnimTicksPerSecond; times are integers in the chosen base, which
 is refined (more ticks per second) rather than moving a key.
-Sets: the first is what plays now (named after the first active action by object name);
-then one per action stashed in an NLA track (the importer stashes every further set
-there), sampled by making it the only thing playing on its objects for the moment
-(action and slot assigned, NLA off) and putting the user's assignment back afterwards.
-Sets that all came from one file are written in that file's order (``x_set_index``).
 
 Sets on one timeline (``ExportOptions.one_timeline``, the Irrlicht / Luanti target): Irrlicht
 and Luanti append every set's keys to one timeline per joint and ignore AnimTicksPerSecond,
@@ -40,12 +28,10 @@ ranges.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
-from ..blender import compat, keyframes
 from ..common import anim_math, contract, timebase
 from ..common.contract import target_key
 from ..xfile_core.model import (
@@ -60,14 +46,11 @@ from ..xfile_core.model import (
     Frame,
     Scene,
 )
-from .fcurve_pose import FCurvePoser, playing_fcurves
+from .action_sets import Playing, in_file_order, is_animated, plan_actions, plan_sets, set_range
+from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, constraint_drivers, is_bone
+from .key_times import key_frames
 from .names import NameTable, unnumbered
-
-
-def _is_animated(ob: bpy.types.Object) -> bool:
-    ad = ob.animation_data
-    return ad is not None and (ad.action is not None or len(ad.nla_tracks) > 0 or len(ad.drivers) > 0)
 
 
 def animated_keys(tree) -> list:
@@ -79,30 +62,10 @@ def animated_keys(tree) -> list:
             continue  # objects inside collection instances: not animated (not done)
         ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
         if ob.as_pointer() not in moves:
-            moves[ob.as_pointer()] = _is_animated(ob) or bool(constraint_drivers(ob, _is_animated))
+            moves[ob.as_pointer()] = is_animated(ob) or bool(constraint_drivers(ob, is_animated))
         if moves[ob.as_pointer()]:
             keys.append(key)
     return keys
-
-
-def frame_range(obs: list[bpy.types.Object], scene: bpy.types.Scene) -> tuple[int, int]:
-    """Whole frames covering what plays on the animated objects (the scene range without any):
-    their actions, and the NLA strips that are not muted, where they sit in the scene.
-
-    Muted tracks do not play: the importer stashes every further AnimationSet in one, and
-    counting them stretched the first set to the longest set's length."""
-    lo, hi = math.inf, -math.inf
-    for ob in obs:
-        ad = ob.animation_data
-        spans = [tuple(ad.action.frame_range)] if ad.action is not None else []
-        if ad.use_nla:
-            spans += [(s.frame_start, s.frame_end) for t in ad.nla_tracks if not t.mute
-                      for s in t.strips if not s.mute]
-        for a, b in spans:
-            lo, hi = min(lo, a), max(hi, b)
-    if lo is math.inf:
-        return scene.frame_start, scene.frame_end
-    return math.floor(lo), math.ceil(hi)
 
 
 def matrices_to_srt(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -110,73 +73,6 @@ def matrices_to_srt(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     the quaternions sign-continuous (neighbours on the same side, so slerp takes the short way)."""
     scale, q, pos = anim_math.decompose_rows(m)
     return anim_math.make_continuous(q), scale, pos
-
-
-@dataclass
-class SetPlan:
-    """One AnimationSet to sample: ``entries`` maps an object to the (action, slot) it plays;
-    ``None`` means what plays now, untouched."""
-
-    name: str
-    entries: dict[int, tuple] | None = None
-
-
-def plan_sets(obs: list[bpy.types.Object]) -> list[SetPlan]:
-    """What plays now, then every action stashed in an NLA track (one set per action; in 4.2,
-    where an action animates one ID, actions named ``<set>|<object>`` join set ``<set>``)."""
-    ordered = sorted(obs, key=lambda o: o.name)
-    active = next((o.animation_data.action for o in ordered if o.animation_data.action is not None), None)
-    plans = [SetPlan(set_name(active) if active else "Animation")]
-    stashed: dict[str, SetPlan] = {}
-    for ob in ordered:
-        ad = ob.animation_data
-        for track in ad.nla_tracks:
-            for strip in track.strips:
-                act = strip.action
-                if act is None or act == ad.action:
-                    continue
-                name = set_name(act)
-                if name == plans[0].name:
-                    continue
-                plan = stashed.setdefault(name, SetPlan(name, {}))
-                plan.entries.setdefault(ob.as_pointer(), (act, getattr(strip, "action_slot", None)))
-    return plans + list(stashed.values())
-
-
-def set_name(action: bpy.types.Action) -> str:
-    """The AnimationSet an action belongs to: its name, without the importer's ``|<object>``
-    suffix in 4.2 (where one action animates one ID, so a set is one action per object)."""
-    return action.name if compat.HAS_SLOTTED_ACTIONS else action.name.split("|")[0]
-
-
-class _Playing:
-    """Make ``entries`` the only thing playing on their objects, and put everything back after."""
-
-    def __init__(self, obs: dict[int, bpy.types.Object], entries: dict[int, tuple] | None) -> None:
-        self.obs = obs
-        self.entries = entries or {}
-        self.saved: list[tuple] = []
-
-    def __enter__(self):
-        for ptr, (act, slot) in self.entries.items():
-            ad = self.obs[ptr].animation_data
-            self.saved.append((self.obs[ptr], ad.action, getattr(ad, "action_slot", None), ad.use_nla))
-            ad.use_nla = False
-            compat.assign_action(self.obs[ptr], act, slot)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for ob, act, slot, use_nla in reversed(self.saved):
-            compat.assign_action(ob, act, slot)
-            ob.animation_data.use_nla = use_nla
-
-
-def _set_range(plan: SetPlan, obs: list[bpy.types.Object], scene) -> tuple[int, int]:
-    if plan.entries is None:
-        return frame_range(obs, scene)
-    lo = min(act.frame_range[0] for act, _ in plan.entries.values())
-    hi = max(act.frame_range[1] for act, _ in plan.entries.values())
-    return math.floor(lo), math.ceil(hi)
 
 
 def _file_matrices(build, local: np.ndarray) -> np.ndarray:
@@ -238,108 +134,6 @@ def sample_locals(build, scene, tree, dg, corrections, set_keys: list, owner, sa
             for k in slow_keys:
                 mats[k][i] = build.file_matrix(poser.local(k))
     return mats
-
-
-# --- which times: the keys that exist ---------------------------------------------------------
-
-
-def _node_fcurves(k, owner, fcurves: dict) -> list:
-    """The transform F-curves of node ``k`` among its owner's playing ``fcurves``."""
-    if is_bone(k):
-        prefix = f'pose.bones["{bpy.utils.escape_identifier(k[2])}"].'
-        return [fc for (path, _), fc in fcurves.items() if path.startswith(prefix)]
-    return [fc for (path, _), fc in fcurves.items() if not path.startswith("pose.")]
-
-
-def fcurve_key_frames(fcs: list) -> np.ndarray:
-    """Key frames of F-curves: their keys (not the importer's GENERATED ones), plus every whole
-    frame inside a segment that is not linear, since the file interpolates linearly."""
-    out = []
-    for fc in fcs:
-        kp = fc.keyframe_points
-        n = len(kp)
-        if not n:
-            continue
-        co = np.empty(2 * n, dtype=np.float32)
-        kp.foreach_get("co", co)
-        frames = co[0::2].astype(np.float64)
-        kinds = np.empty(n, dtype=np.int32)
-        kp.foreach_get("type", kinds)
-        interp = np.empty(n, dtype=np.int32)
-        kp.foreach_get("interpolation", interp)
-        out.append(frames[kinds != keyframes.GENERATED])
-        for i in np.flatnonzero((interp[:-1] != keyframes.LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
-            a, b = frames[i], frames[i + 1]
-            inside = np.arange(math.floor(a) + 1, math.ceil(b))
-            out.append(inside[(inside > a) & (inside < b)].astype(np.float64))
-    return np.unique(np.concatenate(out)) if out else np.zeros(0)
-
-
-def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
-    """Per segment between two keys: whether the curve holds one value all along it. Equal keys
-    are flat for every interpolation that eases from one to the other (all but ELASTIC, which
-    swings by its amplitude), and for BEZIER when both handles inside the segment are level too."""
-    n = len(values)
-    right = np.empty(2 * n, dtype=np.float32)
-    left = np.empty(2 * n, dtype=np.float32)
-    kp.foreach_get("handle_right", right)
-    kp.foreach_get("handle_left", left)
-    same = (values[:-1] == values[1:]) & (interp[:-1] != keyframes.ELASTIC)
-    level = (right[1::2][:-1] == values[:-1]) & (left[1::2][1:] == values[1:])
-    return same & ((interp[:-1] != keyframes.BEZIER) | level)
-
-
-def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> dict:
-    """{node: the frames to write for it}: every whole frame of ``frame_span`` with
-    ``every_frame`` or where F-curves do not say what plays, else the node's own keys (see the
-    module docstring). Nodes that get no frames are not written (they do not move by keys)."""
-    every = np.arange(frame_span[0], frame_span[1] + 1, dtype=np.float64)
-    cache: dict[int, dict | None] = {}
-    out = {}
-    for k in set_keys:
-        ob = owner(k)
-        if every_frame:
-            out[k] = every
-            continue
-        ptr = ob.as_pointer()
-        if ptr not in cache:
-            # Constraints (IK towards an animated target...) move what no key of its own says:
-            # such an object or armature is sampled at every frame.
-            cache[ptr] = None if _has_constraints(ob) else playing_fcurves(ob)
-        fcurves = cache[ptr]
-        out[k] = every if fcurves is None else fcurve_key_frames(_node_fcurves(k, owner, fcurves))
-    return out
-
-
-def _has_constraints(ob: bpy.types.Object) -> bool:
-    """True when an enabled constraint acts on ``ob`` or on one of its pose bones."""
-    if any(c.enabled for c in ob.constraints):
-        return True
-    return ob.pose is not None and any(c.enabled for pb in ob.pose.bones for c in pb.constraints)
-
-
-# --- time base ----------------------------------------------------------------------------
-
-
-def in_file_order(plans: list[SetPlan], obs: list) -> list[SetPlan]:
-    """The sets in the order of the file they came from, when each is one of its sets (an
-    action the importer made, with its place); else as planned (what plays first)."""
-    places = []
-    for plan in plans:
-        found = {a.get(contract.SET_INDEX) for a in _plan_actions(plan, obs)}
-        if len(found) != 1 or not isinstance(next(iter(found)), int):
-            return plans
-        places.append(next(iter(found)))
-    if len(set(places)) != len(places):
-        return plans  # sets of several files: no one order
-    return [p for _, p in sorted(zip(places, plans, strict=True), key=lambda x: x[0])]
-
-
-def _plan_actions(plan, obs: list) -> list:
-    if plan.entries is not None:
-        return [act for act, _ in plan.entries.values()]
-    return [o.animation_data.action for o in sorted(obs, key=lambda o: o.name)
-            if o.animation_data is not None and o.animation_data.action is not None]
 
 
 def _prop_dict(actions: list, prop: str) -> dict:
@@ -412,9 +206,9 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     owners = {o.as_pointer(): o for o in map(owner, keys)}
     # What plays: the animated owners, and the animated objects that move the others through
     # constraints (an IK target), which give the frame range.
-    playing = {p: o for p, o in owners.items() if _is_animated(o)}
+    playing = {p: o for p, o in owners.items() if is_animated(o)}
     for o in owners.values():
-        playing.update((d.as_pointer(), d) for d in constraint_drivers(o, _is_animated))
+        playing.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
     obs = list(playing.values())
     by_ptr = {o.as_pointer(): o for o in obs}
     fps = scene.render.fps / scene.render.fps_base
@@ -428,9 +222,9 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
         for plan in in_file_order(plan_sets(obs), obs):
             set_keys = keys if plan.entries is None else [k for k in keys
                                                           if owner(k).as_pointer() in plan.entries]
-            actions = _plan_actions(plan, obs)
-            with _Playing(by_ptr, plan.entries):
-                span = _set_range(plan, obs, scene)
+            actions = plan_actions(plan, obs)
+            with Playing(by_ptr, plan.entries):
+                span = set_range(plan, obs, scene)
                 wanted = key_frames(set_keys, owner, span, every_frame)
                 if one_timeline:
                     wanted = _on_one_timeline(wanted, span, plan.name, between)

@@ -1,0 +1,97 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Which times an animated node is written at: the keys that exist.
+
+Per bone (or object), the union of its own transform F-curves' key times (keys the importer
+added between the file's keys, type GENERATED, left out), and the whole frames inside segments
+that are not linear (Bezier and the like: the file can only interpolate linearly), except
+segments that hold one value throughout (equal keys, and level handles where Bezier): their end
+keys say it all, however far apart. *Sample every frame* writes every whole frame of the set's
+range instead; objects whose F-curves do not say what plays (playing NLA strips, drivers,
+constraints) are sampled at every frame anyway. :func:`key_frames` is the one place that decides.
+"""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+
+from ..blender import keyframes
+from .fcurve_pose import playing_fcurves
+from .hierarchy import is_bone
+
+
+def _node_fcurves(k, owner, fcurves: dict) -> list:
+    """The transform F-curves of node ``k`` among its owner's playing ``fcurves``."""
+    if is_bone(k):
+        prefix = f'pose.bones["{bpy.utils.escape_identifier(k[2])}"].'
+        return [fc for (path, _), fc in fcurves.items() if path.startswith(prefix)]
+    return [fc for (path, _), fc in fcurves.items() if not path.startswith("pose.")]
+
+
+def fcurve_key_frames(fcs: list) -> np.ndarray:
+    """Key frames of F-curves: their keys (not the importer's GENERATED ones), plus every whole
+    frame inside a segment that is not linear, since the file interpolates linearly."""
+    out = []
+    for fc in fcs:
+        kp = fc.keyframe_points
+        n = len(kp)
+        if not n:
+            continue
+        co = np.empty(2 * n, dtype=np.float32)
+        kp.foreach_get("co", co)
+        frames = co[0::2].astype(np.float64)
+        kinds = np.empty(n, dtype=np.int32)
+        kp.foreach_get("type", kinds)
+        interp = np.empty(n, dtype=np.int32)
+        kp.foreach_get("interpolation", interp)
+        out.append(frames[kinds != keyframes.GENERATED])
+        for i in np.flatnonzero((interp[:-1] != keyframes.LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
+            a, b = frames[i], frames[i + 1]
+            inside = np.arange(math.floor(a) + 1, math.ceil(b))
+            out.append(inside[(inside > a) & (inside < b)].astype(np.float64))
+    return np.unique(np.concatenate(out)) if out else np.zeros(0)
+
+
+def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
+    """Per segment between two keys: whether the curve holds one value all along it. Equal keys
+    are flat for every interpolation that eases from one to the other (all but ELASTIC, which
+    swings by its amplitude), and for BEZIER when both handles inside the segment are level too."""
+    n = len(values)
+    right = np.empty(2 * n, dtype=np.float32)
+    left = np.empty(2 * n, dtype=np.float32)
+    kp.foreach_get("handle_right", right)
+    kp.foreach_get("handle_left", left)
+    same = (values[:-1] == values[1:]) & (interp[:-1] != keyframes.ELASTIC)
+    level = (right[1::2][:-1] == values[:-1]) & (left[1::2][1:] == values[1:])
+    return same & ((interp[:-1] != keyframes.BEZIER) | level)
+
+
+def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> dict:
+    """{node: the frames to write for it}: every whole frame of ``frame_span`` with
+    ``every_frame`` or where F-curves do not say what plays, else the node's own keys (see the
+    module docstring). Nodes that get no frames are not written (they do not move by keys)."""
+    every = np.arange(frame_span[0], frame_span[1] + 1, dtype=np.float64)
+    cache: dict[int, dict | None] = {}
+    out = {}
+    for k in set_keys:
+        ob = owner(k)
+        if every_frame:
+            out[k] = every
+            continue
+        ptr = ob.as_pointer()
+        if ptr not in cache:
+            # Constraints (IK towards an animated target...) move what no key of its own says:
+            # such an object or armature is sampled at every frame.
+            cache[ptr] = None if _has_constraints(ob) else playing_fcurves(ob)
+        fcurves = cache[ptr]
+        out[k] = every if fcurves is None else fcurve_key_frames(_node_fcurves(k, owner, fcurves))
+    return out
+
+
+def _has_constraints(ob: bpy.types.Object) -> bool:
+    """True when an enabled constraint acts on ``ob`` or on one of its pose bones."""
+    if any(c.enabled for c in ob.constraints):
+        return True
+    return ob.pose is not None and any(c.enabled for pb in ob.pose.bones for c in pb.constraints)
