@@ -21,8 +21,12 @@ Sets on one timeline (``ExportOptions.one_timeline``, the Irrlicht / Luanti targ
 and Luanti append every set's keys to one timeline per joint and ignore AnimTicksPerSecond,
 so the sets are written in frame numbers one after another (the first at its own frames,
 from 0 at the earliest; each next one frame after the previous one's last key), every node
-of a set's objects keyed in it (see :func:`_on_one_timeline`); exporter/clips.py reports the
-ranges.
+of a set's objects keyed in it (see :func:`_keyed_at_ends`); exporter/clips.py reports the
+ranges. Key Times *Frame Numbers* writes whole frames too (a node keyed between frames is
+sampled at every frame, with a warning), never ticks in their place.
+
+A constant step (key_times.py) gets a key one tick before it once the set's time base is
+known; in frame numbers there is none, and the warning counts the steps that ramp over a frame.
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ from ..xfile_core.model import (
 from .action_sets import Playing, in_file_order, is_animated, plan_actions, plan_sets, set_range
 from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, constraint_drivers, is_bone
-from .key_times import key_frames
+from .key_times import key_frames, step_partners
 from .names import NameTable, unnumbered
 
 
@@ -217,7 +221,9 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     dg = context.evaluated_depsgraph_get()
     file_tps: list[int | None] = []
     one_timeline = bool(getattr(build.options, "one_timeline", False))
+    mode = "FRAMES" if one_timeline else getattr(build.options, "time_base", "AUTO")
     next_start, between = None, []  # one timeline: where the next set starts; sets with keys between frames
+    ramps = 0  # constant steps that frame numbers can only write as a one-frame ramp
     try:
         for plan in in_file_order(plan_sets(obs), obs):
             set_keys = keys if plan.entries is None else [k for k in keys
@@ -225,24 +231,32 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
             actions = plan_actions(plan, obs)
             with Playing(by_ptr, plan.entries):
                 span = set_range(plan, obs, scene)
-                wanted = key_frames(set_keys, owner, span, every_frame)
+                times = key_frames(set_keys, owner, span, every_frame)
+                wanted = times.frames
+                if mode == "FRAMES":
+                    wanted = _whole_frames(wanted, span, plan.name, between)
                 if one_timeline:
-                    wanted = _on_one_timeline(wanted, span, plan.name, between)
+                    wanted = _keyed_at_ends(wanted)
                 set_keys = [k for k in set_keys if len(wanted[k])]
                 if not set_keys:
                     continue
                 sampled = np.unique(np.concatenate([wanted[k] for k in set_keys]))
+                offset = 0.0
+                if one_timeline:
+                    # Frame numbers, this set starting one frame after the previous one ends (the
+                    # first keeps its own frames, from 0 at the earliest).
+                    base = timebase.TimeBase(1.0, round(fps))
+                    offset = max(-sampled[0], 0.0) if next_start is None else next_start - sampled[0]
+                    next_start = sampled[-1] + offset + 1
+                else:
+                    base = timebase.export_time_base(actions, sampled, fps, mode)
+                    if mode == "FRAMES" and base.ticks_per_frame != 1.0:
+                        build.warn(f"Key Times is Frame Numbers, but the scene's {fps:g} fps is not a whole "
+                                   "number, which AnimTicksPerSecond cannot hold: key times are written in "
+                                   "ticks")
+                ramps += _add_step_partners(wanted, times.steps, set_keys, base.ticks_per_frame)
+                sampled = np.unique(np.concatenate([wanted[k] for k in set_keys]))
                 mats = sample_locals(build, scene, tree, dg, corrections, set_keys, owner, sampled)
-            offset = 0.0
-            if one_timeline:
-                # Frame numbers, this set starting one frame after the previous one ends (the
-                # first keeps its own frames, from 0 at the earliest).
-                base = timebase.TimeBase(1.0, round(fps))
-                offset = max(-sampled[0], 0.0) if next_start is None else next_start - sampled[0]
-                next_start = sampled[-1] + offset + 1
-            else:
-                mode = getattr(build.options, "time_base", "AUTO")
-                base = timebase.export_time_base(actions, sampled, fps, mode)
             file_tps.append(base.file_tps)
             kinds = _prop_dict(actions, contract.KEYS)
             options = _prop_dict(actions, contract.ANIMATION_OPTIONS)
@@ -264,21 +278,38 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     if model.animation_sets:
         # One AnimTicksPerSecond for the file: the first set's (sets of one file share it).
         model.ticks_per_second = file_tps[0]
+    why = "the sets on one timeline are" if one_timeline else "Key Times is Frame Numbers, so they are"
     if between:
         build.warn(f"{len(between)} animation set{'s' if len(between) > 1 else ''} with keys between "
-                   f"frames (e.g. '{between[0]}') sampled at every whole frame: the sets on one "
-                   "timeline are written in frame numbers")
+                   f"frames (e.g. '{between[0]}') sampled at every whole frame: {why} written in frame "
+                   "numbers")
+    if ramps:
+        build.warn(f"{ramps} constant-interpolation step{'s' if ramps > 1 else ''} play as a one-frame "
+                   f"ramp: {why} written in frame numbers, which have no time just before a frame")
     if one_timeline and model.animation_sets:
         from .clips import clip_ranges, clips_line
 
         build.info(clips_line(clip_ranges(model), fps))
 
 
-def _on_one_timeline(wanted: dict, span: tuple[int, int], name: str, between: list) -> dict:
-    """The frames to write for one set on one timeline: whole frames only (a node with keys
-    between frames gets every whole frame of ``span``, and ``name`` goes to ``between``), and
-    every node of the set written, unmoved ones at the set's first and last frame: Irrlicht
-    holds a joint's keys from the other sets where this one has none."""
+def _add_step_partners(wanted: dict, steps: dict, set_keys: list, ticks_per_frame: float) -> int:
+    """Add to ``wanted`` a key one tick before every constant step of the set's nodes; the
+    number of steps that could not get one (frame numbers: no tick between two frames)."""
+    missed = 0
+    for k in set_keys:
+        at = steps.get(k)
+        if at is None or not len(at):
+            continue
+        if ticks_per_frame < 2:
+            missed += len(at)
+            continue
+        wanted[k] = np.union1d(wanted[k], step_partners(at, ticks_per_frame))
+    return missed
+
+
+def _whole_frames(wanted: dict, span: tuple[int, int], name: str, between: list) -> dict:
+    """The frames to write for one set in frame numbers: whole frames only (a node with keys
+    between frames gets every whole frame of ``span``, and ``name`` goes to ``between``)."""
     every = np.arange(span[0], span[1] + 1, dtype=np.float64)
     out = {}
     for k, frames in wanted.items():
@@ -287,8 +318,14 @@ def _on_one_timeline(wanted: dict, span: tuple[int, int], name: str, between: li
             if name not in between:
                 between.append(name)
         out[k] = np.round(frames)
-    moved = [f for f in out.values() if len(f)]
+    return out
+
+
+def _keyed_at_ends(wanted: dict) -> dict:
+    """Every node of a set on one timeline written, unmoved ones at the set's first and last
+    frame: Irrlicht holds a joint's keys from the other sets where this one has none."""
+    moved = [f for f in wanted.values() if len(f)]
     if not moved:
-        return out
+        return wanted
     ends = np.unique([min(f[0] for f in moved), max(f[-1] for f in moved)])
-    return {k: (f if len(f) else ends) for k, f in out.items()}
+    return {k: (f if len(f) else ends) for k, f in wanted.items()}

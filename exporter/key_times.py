@@ -5,14 +5,19 @@ Per bone (or object), the union of its own transform F-curves' key times (keys t
 added between the file's keys, type GENERATED, left out), and the whole frames inside segments
 that are not linear (Bezier and the like: the file can only interpolate linearly), except
 segments that hold one value throughout (equal keys, and level handles where Bezier): their end
-keys say it all, however far apart. *Sample every frame* writes every whole frame of the set's
-range instead; objects whose F-curves do not say what plays (playing NLA strips, drivers,
-constraints) are sampled at every frame anyway. :func:`key_frames` is the one place that decides.
+keys say it all, however far apart. A CONSTANT segment whose keys differ holds its value up to
+the next key and then jumps: it gets a key one tick before the jump (:func:`step_partners`),
+not the whole frames inside it, so that engines, which lerp between keys, hold the step too.
+
+*Sample every frame* writes every whole frame of the set's range instead; objects whose
+F-curves do not say what plays (playing NLA strips, drivers, constraints) are sampled at every
+frame anyway. :func:`key_frames` is the one place that decides.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import bpy
 import numpy as np
@@ -30,10 +35,13 @@ def _node_fcurves(k, owner, fcurves: dict) -> list:
     return [fc for (path, _), fc in fcurves.items() if not path.startswith("pose.")]
 
 
-def fcurve_key_frames(fcs: list) -> np.ndarray:
-    """Key frames of F-curves: their keys (not the importer's GENERATED ones), plus every whole
-    frame inside a segment that is not linear, since the file interpolates linearly."""
-    out = []
+def fcurve_key_frames(fcs: list) -> tuple[np.ndarray, np.ndarray]:
+    """(key frames, step frames) of F-curves. Key frames: their keys (not the importer's
+    GENERATED ones), plus every whole frame inside a segment that is neither linear nor
+    constant, since the file interpolates linearly. Step frames: the ends of the CONSTANT
+    segments whose two keys differ, where the value jumps: the caller writes a key one tick
+    before each, so that every engine holds the old value up to the change."""
+    out, steps = [], []
     for fc in fcs:
         kp = fc.keyframe_points
         n = len(kp)
@@ -47,11 +55,16 @@ def fcurve_key_frames(fcs: list) -> np.ndarray:
         interp = np.empty(n, dtype=np.int32)
         kp.foreach_get("interpolation", interp)
         out.append(frames[kinds != keyframes.GENERATED])
-        for i in np.flatnonzero((interp[:-1] != keyframes.LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
+        moving = ~_flat_segments(kp, co[1::2], interp)
+        steps.append(frames[1:][(interp[:-1] == keyframes.CONSTANT) & moving])
+        eased = (interp[:-1] != keyframes.LINEAR) & (interp[:-1] != keyframes.CONSTANT)
+        for i in np.flatnonzero(eased & moving):
             a, b = frames[i], frames[i + 1]
             inside = np.arange(math.floor(a) + 1, math.ceil(b))
             out.append(inside[(inside > a) & (inside < b)].astype(np.float64))
-    return np.unique(np.concatenate(out)) if out else np.zeros(0)
+    if not out:
+        return np.zeros(0), np.zeros(0)
+    return np.unique(np.concatenate(out)), np.unique(np.concatenate(steps))
 
 
 def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
@@ -68,17 +81,26 @@ def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
     return same & ((interp[:-1] != keyframes.BEZIER) | level)
 
 
-def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> dict:
-    """{node: the frames to write for it}: every whole frame of ``frame_span`` with
+@dataclass
+class KeyTimes:
+    """The frames to write per node, and per node the frames where a constant segment steps
+    (:func:`fcurve_key_frames`)."""
+
+    frames: dict = field(default_factory=dict)
+    steps: dict = field(default_factory=dict)
+
+
+def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> KeyTimes:
+    """The frames to write for each node: every whole frame of ``frame_span`` with
     ``every_frame`` or where F-curves do not say what plays, else the node's own keys (see the
     module docstring). Nodes that get no frames are not written (they do not move by keys)."""
     every = np.arange(frame_span[0], frame_span[1] + 1, dtype=np.float64)
     cache: dict[int, dict | None] = {}
-    out = {}
+    out = KeyTimes()
     for k in set_keys:
         ob = owner(k)
         if every_frame:
-            out[k] = every
+            out.frames[k] = every
             continue
         ptr = ob.as_pointer()
         if ptr not in cache:
@@ -86,8 +108,19 @@ def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: 
             # such an object or armature is sampled at every frame.
             cache[ptr] = None if _has_constraints(ob) else playing_fcurves(ob)
         fcurves = cache[ptr]
-        out[k] = every if fcurves is None else fcurve_key_frames(_node_fcurves(k, owner, fcurves))
+        if fcurves is None:
+            out.frames[k] = every
+            continue
+        out.frames[k], steps = fcurve_key_frames(_node_fcurves(k, owner, fcurves))
+        if len(steps):
+            out.steps[k] = steps
     return out
+
+
+def step_partners(steps: np.ndarray, ticks_per_frame: float) -> np.ndarray:
+    """The frames one tick before each step frame, at ``ticks_per_frame`` (at least 2: with
+    frame numbers there is no time between a frame and the one before)."""
+    return (np.round(steps * ticks_per_frame) - 1.0) / ticks_per_frame
 
 
 def _has_constraints(ob: bpy.types.Object) -> bool:

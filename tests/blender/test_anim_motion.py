@@ -11,8 +11,8 @@ from __future__ import annotations
 import bpy
 import numpy as np
 import pytest
-from motion_helpers import at_frame, cube, keys, reimport, sample, worst
-from test_export_common import export
+from motion_helpers import armature, at_frame, cube, keys, reimport, sample, weighted_cube, worst
+from test_export_common import export, mod
 
 EXACT = 1e-5  # of the model's size
 
@@ -64,3 +64,70 @@ def test_a_true_48_fps_file_still_plays_at_48(addon, clean_scene, xdir):
     # Frame f at 24 fps is frame 2 f at 48 fps.
     got = {f: {"Mover": sample(["Mover"], [2 * f])[2 * f]["Mover"]} for f in want}
     assert worst(want, got)[0] <= EXACT
+
+
+# --- case 4: constant interpolation holds its value up to the step ---------------------------------
+
+STEP_PROBES = [1, 3, 3.5, 3.99, 4, 5.5, 5.9, 5.99, 6, 8, 9.5, 10]
+
+
+def steps_scene() -> None:
+    """A cube and a bone, both keyed with CONSTANT interpolation."""
+    hopper = cube("Hopper")
+    keys(hopper, "location", [(1, (0, 0, 0)), (6, (1, 0, 0)), (10, (0.3, 0, 0))], interpolation="CONSTANT")
+    rig = armature("Rig", [("Flag", (0, 0, 0), (0, 0, 1), None, False)])
+    rig.location = (3, 0, 0)
+    weighted_cube("FlagMesh", rig, "Flag", 0.4, (3, 0, 0.8))
+    pb = rig.pose.bones["Flag"]
+    pb.rotation_mode = "XYZ"
+    keys(pb, "rotation_euler", [(1, (0, 0, 0)), (4, (1.2, 0, 0)), (10, (0, 0, 0))], interpolation="CONSTANT")
+
+
+@pytest.mark.parametrize("fmt", ["txt", "bin"])
+def test_constant_steps_are_held_up_to_the_change(addon, clean_scene, xdir, fmt):
+    steps_scene()
+    want = sample(["Hopper", "FlagMesh"], STEP_PROBES)
+    path = xdir / f"steps.{fmt}.x"
+    at_frame(1)
+    result = export(addon, path, format=fmt)
+    assert not any("ramp" in w for w in result.warnings)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    times = {a.target: sorted({int(t) for k in a.keys for t in k.times})
+             for s in model.animation_sets for a in s.animations}
+    assert times["Hopper"] == [200, 1199, 1200, 1999, 2000]  # a key one tick before each step
+    assert times["Flag"] == [200, 799, 800, 1999, 2000]
+    reimport(addon, path)
+    assert scene_fps() == 24  # the step partners do not make a finer grid
+    got = sample(["Hopper", "FlagMesh"], STEP_PROBES)
+    err, frame, name = worst(want, got)
+    assert err <= EXACT, f"{name} at frame {frame}: {err:.3g}"
+
+
+def test_frame_numbers_say_the_steps_ramp_and_keep_frames(addon, clean_scene, xdir):
+    """GameGuru reads no AnimTicksPerSecond: frame numbers must stay frame numbers, a step can
+    only ramp over one frame there, and the export says so in one line."""
+    steps_scene()
+    path = xdir / "steps.gg.x"
+    at_frame(1)
+    result = mod(addon, "exporter").export_file(
+        bpy.context, str(path), mod(addon, "exporter.targets").options_for("GAMEGURU"))
+    ramps = [w for w in result.warnings if "ramp" in w]
+    assert ramps == ["4 constant-interpolation steps play as a one-frame ramp: Key Times is Frame "
+                     "Numbers, so they are written in frame numbers, which have no time just before a frame"]
+    model = mod(addon, "xfile_core").read_file(str(path))
+    assert model.ticks_per_second in (None, 24)
+    ticks = np.concatenate([k.times for s in model.animation_sets for a in s.animations for k in a.keys])
+    assert ticks.max() <= 10 and np.array_equal(ticks, np.round(ticks))
+
+
+def test_frame_numbers_never_fall_back_to_ticks(addon, clean_scene, xdir):
+    """A key between frames with Key Times 'Frame Numbers': the node is sampled at every whole
+    frame (with a warning), not written in 4800 ticks a second behind the user's back."""
+    mover((5.5,))
+    path = xdir / "frames.x"
+    result = export(addon, path, time_base="FRAMES")
+    model = mod(addon, "xfile_core").read_file(str(path))
+    assert model.ticks_per_second == 24
+    (anim,) = model.animation_sets[0].animations
+    assert sorted({int(t) for k in anim.keys for t in k.times}) == list(range(1, 11))
+    assert any("keys between frames" in w and "Key Times is Frame Numbers" in w for w in result.warnings)
