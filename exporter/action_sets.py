@@ -104,6 +104,76 @@ class Playing:
             ob.animation_data.use_nla = use_nla
 
 
+# What a pose bone shows with no action on it; objects have no rest, they keep what they had.
+_BONE_REST = {"location": (0.0, 0.0, 0.0), "rotation_quaternion": (1.0, 0.0, 0.0, 0.0),
+              "rotation_euler": (0.0, 0.0, 0.0), "rotation_axis_angle": (0.0, 0.0, 1.0, 0.0),
+              "scale": (1.0, 1.0, 1.0)}
+_OBJECT_CHANNELS = (*_BONE_REST, "delta_location", "delta_rotation_euler", "delta_rotation_quaternion",
+                    "delta_scale")
+
+
+def _played_actions(ob: bpy.types.Object) -> list[tuple]:
+    """(action, slot) of what may play on ``ob``: its action and every NLA strip's."""
+    ad = ob.animation_data
+    if ad is None:
+        return []
+    out = [(ad.action, getattr(ad, "action_slot", None))] if ad.action is not None else []
+    out += [(s.action, getattr(s, "action_slot", None)) for t in ad.nla_tracks for s in t.strips
+            if s.action is not None]
+    return out
+
+
+def _keyed_paths(pairs) -> set[str]:
+    return {fc.data_path for act, slot in pairs for fc in compat.slot_fcurves(act, slot)}
+
+
+class PoseKeeper:
+    """The transform channels of the animated objects and their pose bones as the export found
+    them, so that each set is sampled from the same start and the user's pose comes back.
+
+    A set keys some channels; the others keep whatever was evaluated last, which after another
+    set is that set's last pose. So before each set the channels go back to what they were, and
+    for a stashed set (:meth:`from_rest`) a pose-bone channel that another action of the export
+    keys but this one does not goes to its rest value (the artist keyed the set from the rest
+    pose). A channel no action keys keeps the user's value: what the armature shows."""
+
+    def __init__(self, obs: list[bpy.types.Object], plans: list[SetPlan]) -> None:
+        self.saved: list[tuple] = []
+        self.keyed: dict[int, set[str]] = {}
+        planned: dict[int, list[tuple]] = {}
+        for plan in plans:
+            for ptr, pair in (plan.entries or {}).items():
+                planned.setdefault(ptr, []).append(pair)
+        for ob in obs:
+            self.saved.append((ob, {c: tuple(getattr(ob, c)) for c in _OBJECT_CHANNELS}))
+            if ob.pose is not None:
+                self.saved += [(pb, {c: tuple(getattr(pb, c)) for c in _BONE_REST}) for pb in ob.pose.bones]
+            ptr = ob.as_pointer()
+            self.keyed[ptr] = _keyed_paths(_played_actions(ob) + planned.get(ptr, []))
+
+    def restore(self) -> None:
+        """Every channel as the export found it."""
+        for owner, values in self.saved:
+            for name, value in values.items():
+                setattr(owner, name, value)
+
+    def from_rest(self, obs: dict[int, bpy.types.Object], entries: dict[int, tuple] | None) -> None:
+        """The pose-bone channels other actions key but the set's own action does not, at rest."""
+        for ptr, pair in (entries or {}).items():
+            ob = obs[ptr]
+            if ob.pose is None:
+                continue
+            own = _keyed_paths([pair])
+            others = self.keyed.get(ptr, set()) - own
+            if not others:
+                continue
+            for pb in ob.pose.bones:
+                prefix = f'pose.bones["{bpy.utils.escape_identifier(pb.name)}"].'
+                for name, rest in _BONE_REST.items():
+                    if prefix + name in others:
+                        setattr(pb, name, rest)
+
+
 def set_range(plan: SetPlan, obs: list[bpy.types.Object], scene) -> tuple[int, int]:
     if plan.entries is None:
         return frame_range(obs, scene)

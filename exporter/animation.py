@@ -50,7 +50,7 @@ from ..xfile_core.model import (
     Frame,
     Scene,
 )
-from .action_sets import Playing, in_file_order, is_animated, plan_actions, plan_sets, set_range
+from .action_sets import Playing, PoseKeeper, in_file_order, is_animated, plan_actions, plan_sets, set_range
 from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, constraint_drivers, is_bone
 from .key_times import key_frames, step_partners
@@ -224,12 +224,16 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     mode = "FRAMES" if one_timeline else getattr(build.options, "time_base", "AUTO")
     next_start, between = None, []  # one timeline: where the next set starts; sets with keys between frames
     ramps = 0  # constant steps that frame numbers can only write as a one-frame ramp
+    plans = in_file_order(plan_sets(obs), obs)
+    keeper = PoseKeeper(obs, plans)
     try:
-        for plan in in_file_order(plan_sets(obs), obs):
+        for plan in plans:
             set_keys = keys if plan.entries is None else [k for k in keys
                                                           if owner(k).as_pointer() in plan.entries]
             actions = plan_actions(plan, obs)
+            keeper.restore()
             with Playing(by_ptr, plan.entries):
+                keeper.from_rest(by_ptr, plan.entries)
                 span = set_range(plan, obs, scene)
                 times = key_frames(set_keys, owner, span, every_frame)
                 wanted = times.frames
@@ -274,7 +278,8 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                 aset.animations.append(anim)
             model.animation_sets.append(aset)
     finally:
-        scene.frame_set(before, subframe=sub)  # the user's frame, as it was
+        keeper.restore()  # the user's pose (channels no action keys) and frame, as they were
+        scene.frame_set(before, subframe=sub)
     if model.animation_sets:
         # One AnimTicksPerSecond for the file: the first set's (sets of one file share it).
         model.ticks_per_second = file_tps[0]

@@ -131,3 +131,95 @@ def test_frame_numbers_never_fall_back_to_ticks(addon, clean_scene, xdir):
     (anim,) = model.animation_sets[0].animations
     assert sorted({int(t) for k in anim.keys for t in k.times}) == list(range(1, 11))
     assert any("keys between frames" in w and "Key Times is Frame Numbers" in w for w in result.warnings)
+
+
+# --- case 3: each set from the rest pose, never from what the previous set left --------------------
+
+ARMS = ("Body", "ArmL", "ArmR", "Tail")
+CHANNELS = ("location", "rotation_quaternion", "rotation_euler", "scale")
+
+
+def rest_pose(arm) -> None:
+    for pb in arm.pose.bones:
+        pb.location, pb.rotation_quaternion, pb.scale = (0, 0, 0), (1, 0, 0, 0), (1, 1, 1)
+
+
+def only_action(addon, arm, action):
+    """Play ``action`` alone (no NLA) from the rest pose."""
+    compat = mod(addon, "blender.compat")
+    arm.animation_data.use_nla = False
+    rest_pose(arm)
+    compat.assign_action(arm, action, action.slots[0] if compat.HAS_SLOTTED_ACTIONS else None)
+
+
+def walk_and_wave(addon):
+    """Walk (playing) keys location, rotation and scale of Body, ArmL and ArmR, ArmL ending at
+    scale 1.4; Wave, keyed from the rest pose in a muted NLA track, keys only the rotations of
+    ArmL and Tail."""
+    compat = mod(addon, "blender.compat")
+    arm = armature("Rig", [("Body", (0, 0, 0), (0, 0, 1), None, False),
+                           ("ArmL", (0.2, 0, 1), (1.0, 0, 1), "Body", False),
+                           ("ArmR", (-0.2, 0, 1), (-1.0, 0, 1), "Body", False),
+                           ("Tail", (0, -0.2, 0.2), (0, -1.0, 0.2), "Body", False)])
+    for name, loc in zip(ARMS, ((0, 0, 0.5), (0.6, 0, 1), (-0.6, 0, 1), (0, -0.6, 0.2)), strict=True):
+        weighted_cube(name + "Mesh", arm, name, 0.3, loc)
+    for name in ARMS[:3]:
+        pb = arm.pose.bones[name]
+        for f, s, z in ((1, 1.0, 0.0), (10, 1.2, 0.1), (20, 1.4, 0.2)):
+            pb.scale, pb.location = (s, s, s), (0, z, 0)
+            pb.rotation_quaternion = (np.cos(z), np.sin(z), 0, 0)
+            for ch in ("location", "rotation_quaternion", "scale"):
+                pb.keyframe_insert(ch, frame=f)
+    walk = arm.animation_data.action
+    walk.name = "Walk"
+    walk_slot = getattr(arm.animation_data, "action_slot", None)
+    rest_pose(arm)
+    arm.animation_data.action = None
+    for f, a, b in ((1, 0.0, 0.0), (8, 0.8, 0.8), (15, 0.0, 0.4)):
+        pl, pt = arm.pose.bones["ArmL"], arm.pose.bones["Tail"]
+        pl.rotation_quaternion = (np.cos(a / 2), 0, np.sin(a / 2), 0)
+        pt.rotation_quaternion = (np.cos(b / 2), 0, 0, np.sin(b / 2))
+        pl.keyframe_insert("rotation_quaternion", frame=f)
+        pt.keyframe_insert("rotation_quaternion", frame=f)
+    wave = arm.animation_data.action
+    wave.name = "Wave"
+    wave_slot = getattr(arm.animation_data, "action_slot", None)
+    arm.animation_data.action = None
+    compat.stash_in_nla(arm, wave, wave_slot, mute=True)
+    compat.assign_action(arm, walk, walk_slot)
+    return arm, walk, wave
+
+
+def test_each_set_is_sampled_from_the_rest_pose(addon, clean_scene, xdir):
+    arm, walk, wave = walk_and_wave(addon)
+    meshes = [n + "Mesh" for n in ARMS]
+    probes = [1, 5, 8, 12, 15]
+    want = {}
+    for action in (walk, wave):
+        only_action(addon, arm, action)
+        want[action.name] = sample(meshes, probes)
+    compat = mod(addon, "blender.compat")
+    compat.assign_action(arm, walk, walk.slots[0] if compat.HAS_SLOTTED_ACTIONS else None)
+    arm.animation_data.use_nla = True
+    arm.pose.bones["Tail"].rotation_quaternion = (0.9, 0.1, 0.3, 0.2)  # a pose no action gives
+    at_frame(1)
+    def pose():
+        return np.concatenate([np.ravel(getattr(pb, c)) for pb in arm.pose.bones for c in CHANNELS])
+
+    before = pose()
+    path = xdir / "sets.x"
+    export(addon, path)
+    # The export leaves the user's pose as it was (Tail's is keyed by Wave only, not playing).
+    np.testing.assert_array_equal(pose(), before)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    wave_set = next(s for s in model.animation_sets if s.name == "Wave")
+    arm_l = next(a for a in wave_set.animations if a.target == "ArmL")
+    for key in arm_l.keys:
+        if key.key_type == 1:  # Walk ends at scale 1.4: Wave must not inherit it
+            np.testing.assert_allclose(key.values, 1.0, atol=1e-6)
+    reimport(addon, path)
+    rig = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    for name in ("Walk", "Wave"):
+        only_action(addon, rig, bpy.data.actions[name])
+        err, frame, mesh = worst(want[name], sample(meshes, probes))
+        assert err <= EXACT, f"{name}: {mesh} at frame {frame}: {err:.3g}"
