@@ -85,6 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
                       help="key time units per second with --time-base ticks (D3DX's default: 4800)")
     anim.add_argument("--no-frame-rate", action="store_true",
                       help="keep the scene's frame rate (by default keys on a regular grid set it)")
+    anim.add_argument("--animation-sets", choices=("actions", "nla", "active"), type=str.lower,
+                      default="actions",
+                      help="which actions become AnimationSets when a scene is exported: actions (what "
+                           "plays now, the NLA tracks' actions and every other action of an exported "
+                           "object, such as those kept by a fake user; the default), nla (what plays "
+                           "now and the NLA tracks') or active (what plays now)")
     anim.add_argument("--sample-every-frame", action="store_true",
                       help="write a key at every whole frame instead of the keys that exist")
     anim.add_argument("--one-timeline", action=argparse.BooleanOptionalAction, default=None,
@@ -100,7 +106,7 @@ def animation_options(args: argparse.Namespace) -> tuple[dict, dict]:
         mode = "AUTO"
     return ({"time_base": mode, "ticks_per_second": args.ticks_per_second,
              "set_frame_rate": not args.no_frame_rate},
-            {"sample_every_frame": args.sample_every_frame,
+            {"sample_every_frame": args.sample_every_frame, "animation_sets": args.animation_sets.upper(),
              **({} if args.one_timeline is None else {"one_timeline": args.one_timeline})})
 
 

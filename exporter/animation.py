@@ -50,24 +50,46 @@ from ..xfile_core.model import (
     Frame,
     Scene,
 )
-from .action_sets import Playing, PoseKeeper, in_file_order, is_animated, plan_actions, plan_sets, set_range
+from .action_sets import (
+    Playing,
+    PoseKeeper,
+    in_file_order,
+    is_animated,
+    plan_actions,
+    plan_sets,
+    set_range,
+    sets_line,
+)
 from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, constraint_drivers, is_bone
 from .key_times import key_frames, step_partners
 from .names import NameTable, unnumbered
 
 
-def animated_keys(tree) -> list:
-    """Nodes of the frame tree whose local matrix is animated."""
+def tree_owners(tree) -> list[bpy.types.Object]:
+    """The exported objects that own frames of the tree (armatures through their bones)."""
+    out: dict[int, bpy.types.Object] = {}
+    for key in tree.parent:
+        if isinstance(key, tuple) and not is_bone(key):
+            continue  # objects inside collection instances: not animated (not done)
+        ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
+        out.setdefault(ob.as_pointer(), ob)
+    return list(out.values())
+
+
+def animated_keys(tree, planned: set[int] = frozenset()) -> list:
+    """Nodes of the frame tree whose local matrix is animated (``planned``: pointers of objects
+    a planned set animates, which may have no animation data of their own)."""
     keys = []
     moves: dict[int, bool] = {}  # per object: animated, or moved by constraints (IK to an animated target)
     for key in tree.parent:
         if isinstance(key, tuple) and not is_bone(key):
             continue  # objects inside collection instances: not animated (not done)
         ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
-        if ob.as_pointer() not in moves:
-            moves[ob.as_pointer()] = is_animated(ob) or bool(constraint_drivers(ob, is_animated))
-        if moves[ob.as_pointer()]:
+        ptr = ob.as_pointer()
+        if ptr not in moves:
+            moves[ptr] = is_animated(ob) or ptr in planned or bool(constraint_drivers(ob, is_animated))
+        if moves[ptr]:
             keys.append(key)
     return keys
 
@@ -195,10 +217,19 @@ def _animation(target: str, ticks: np.ndarray, m: np.ndarray, kinds: str | None,
 
 def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                   corrections: dict[object, np.ndarray]) -> None:
-    """Sample what plays, and every stashed action, into ``model.animation_sets``."""
-
-    keys = animated_keys(tree)
+    """Sample what plays, and every other planned action (action_sets.py), into
+    ``model.animation_sets``."""
+    exported = tree_owners(tree)
+    candidates = {o.as_pointer(): o for o in exported}
+    for o in exported:  # animated objects that move exported ones through constraints (an IK target)
+        candidates.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
+    choice = getattr(build.options, "animation_sets", "ACTIONS")
+    plans, left_out = plan_sets(list(candidates.values()), exported, choice)
+    planned = {ptr for plan in plans for ptr in (plan.entries or {})}
+    keys = animated_keys(tree, planned)
     if not keys:
+        if left_out:
+            build.info(sets_line([], left_out, []))
         return
     context = build.context
     scene = context.scene
@@ -209,12 +240,12 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
 
     owners = {o.as_pointer(): o for o in map(owner, keys)}
     # What plays: the animated owners, and the animated objects that move the others through
-    # constraints (an IK target), which give the frame range.
+    # constraints (an IK target), which give the frame range; and the objects of planned sets.
     playing = {p: o for p, o in owners.items() if is_animated(o)}
     for o in owners.values():
         playing.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
     obs = list(playing.values())
-    by_ptr = {o.as_pointer(): o for o in obs}
+    by_ptr = {**{p: candidates[p] for p in planned}, **playing}
     fps = scene.render.fps / scene.render.fps_base
     names = NameTable("animation", build.warn, build.encoding, build.name_rule)
     before, sub = scene.frame_current, scene.frame_subframe
@@ -224,8 +255,9 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     mode = "FRAMES" if one_timeline else getattr(build.options, "time_base", "AUTO")
     next_start, between = None, []  # one timeline: where the next set starts; sets with keys between frames
     ramps = 0  # constant steps that frame numbers can only write as a one-frame ramp
-    plans = in_file_order(plan_sets(obs), obs)
-    keeper = PoseKeeper(obs, plans)
+    plans = in_file_order(plans, obs)
+    keeper = PoseKeeper(list(by_ptr.values()), plans)
+    written: list[tuple] = []  # (plan, set name as written)
     try:
         for plan in plans:
             set_keys = keys if plan.entries is None else [k for k in keys
@@ -277,6 +309,7 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                 anim.extras = _kept(kept, looks) or []
                 aset.animations.append(anim)
             model.animation_sets.append(aset)
+            written.append((plan, aset.name))
     finally:
         keeper.restore()  # the user's pose (channels no action keys) and frame, as they were
         scene.frame_set(before, subframe=sub)
@@ -291,6 +324,7 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     if ramps:
         build.warn(f"{ramps} constant-interpolation step{'s' if ramps > 1 else ''} play as a one-frame "
                    f"ramp: {why} written in frame numbers, which have no time just before a frame")
+    build.info(sets_line([p for p, _ in written], left_out, [n for _, n in written]))
     if one_timeline and model.animation_sets:
         from .clips import clip_ranges, clips_line
 

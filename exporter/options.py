@@ -34,6 +34,11 @@ class ExportOptions:
     export_skin: bool = True
     max_bone_weights: int = 0  # > 0: each vertex keeps its strongest N bone weights (GPU skinning)
     export_animation: bool = True
+    # Which actions become AnimationSets (exporter/action_sets.py): "ACTIONS" (what plays now, the
+    # actions in NLA tracks, and every other action of an exported object, such as those kept by a
+    # fake user: what a character file needs), "NLA" (what plays now and the NLA tracks' actions)
+    # or "ACTIVE" (what plays now).
+    animation_sets: str = "ACTIONS"
     # Write every whole frame instead of the keys that exist (rigs moved by constraints, IK, drivers).
     sample_every_frame: bool = False
     # Key times: "AUTO" (an imported action's own time base, else 4800 ticks per second) or

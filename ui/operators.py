@@ -124,7 +124,7 @@ EXPORT_PANELS = (
                   "instance_meshes")),
     ("Materials", ("export_materials", "path_mode")),
     ("Armature and Animation", ("export_skin", "deform_bones_only", "max_bone_weights", "export_animation",
-                                "sample_every_frame", "time_base", "one_timeline")),
+                                "animation_sets", "sample_every_frame", "time_base", "one_timeline")),
     ("File", ("text_encoding", "write_fpe")),
 )
 
@@ -374,6 +374,16 @@ class EXPORT_SCENE_OT_directx_x(bpy.types.Operator, ExportHelper):
         default=0, min=0, max=64, soft_max=8)
     export_animation: BoolProperty(
         name="Animation", description="Write actions as AnimationSets", default=True)
+    animation_sets: EnumProperty(
+        name="Animation Sets", description="Which actions become AnimationSets (the export report lists "
+                                           "them, and the actions left out)",
+        items=[("ACTIONS", "All Actions", "What plays now, the actions in the objects' NLA tracks, and every "
+                "other action of an exported object, such as those kept only by a fake user: what a "
+                "character file needs"),
+               ("NLA", "NLA Tracks",
+                "What plays now and the actions in the objects' NLA tracks (muted or not)"),
+               ("ACTIVE", "Playing Only", "Only what plays now")],
+        default="ACTIONS")
     time_base: EnumProperty(
         name="Key Times",
         description="What the written key times count",

@@ -166,7 +166,8 @@ def test_x_convert_animation_flags(addon, clean_scene, corpus_dir, tmp_path, cap
     arguments = importlib.import_module(addon.__name__ + ".cli.arguments")
     args = arguments.build_parser().parse_args(["a.x", "--time-base", "frames", "--sample-every-frame"])
     assert arguments.animation_options(args) == ({"time_base": "FRAMES", "ticks_per_second": 0.0,
-                                            "set_frame_rate": True}, {"sample_every_frame": True})
+                                            "set_frame_rate": True},
+                                           {"sample_every_frame": True, "animation_sets": "ACTIONS"})
     src = find(corpus_dir, "kid.x")  # key times 0..79, frame numbers
     out = tmp_path / "kid.blend"
     assert addon.cli.main([str(src), "-o", str(out), "--time-base", "ticks", "--ticks-per-second", "12",
