@@ -77,19 +77,24 @@ def tree_owners(tree) -> list[bpy.types.Object]:
     return list(out.values())
 
 
-def animated_keys(tree, planned: set[int] = frozenset()) -> list:
+def animated_keys(tree, planned: set[int] = frozenset(), followed: dict | None = None) -> list:
     """Nodes of the frame tree whose local matrix is animated (``planned``: pointers of objects
-    a planned set animates, which may have no animation data of their own)."""
+    a planned set animates, which may have no animation data of their own; ``followed``: what
+    else moves a node, key_times.key_frames)."""
     keys = []
     moves: dict[int, bool] = {}  # per object: animated, or moved by constraints (IK to an animated target)
+
+    def moving(ob) -> bool:
+        ptr = ob.as_pointer()
+        if ptr not in moves:
+            moves[ptr] = is_animated(ob) or ptr in planned or bool(constraint_drivers(ob, is_animated))
+        return moves[ptr]
+
     for key in tree.parent:
         if isinstance(key, tuple) and not is_bone(key):
             continue  # objects inside collection instances: not animated (not done)
         ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
-        ptr = ob.as_pointer()
-        if ptr not in moves:
-            moves[ptr] = is_animated(ob) or ptr in planned or bool(constraint_drivers(ob, is_animated))
-        if moves[ptr]:
+        if moving(ob) or any(moving(o) for o, _ in (followed or {}).get(key, ())):
             keys.append(key)
     return keys
 
@@ -220,13 +225,16 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     """Sample what plays, and every other planned action (action_sets.py), into
     ``model.animation_sets``."""
     exported = tree_owners(tree)
+    followed = _followed(tree)
     candidates = {o.as_pointer(): o for o in exported}
     for o in exported:  # animated objects that move exported ones through constraints (an IK target)
         candidates.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
+    for sources in followed.values():  # and what moves them without being written
+        candidates.update((o.as_pointer(), o) for o, _ in sources)
     choice = getattr(build.options, "animation_sets", "ACTIONS")
     plans, left_out = plan_sets(list(candidates.values()), exported, choice)
     planned = {ptr for plan in plans for ptr in (plan.entries or {})}
-    keys = animated_keys(tree, planned)
+    keys = animated_keys(tree, planned, followed)
     if not keys:
         if left_out:
             build.info(sets_line([], left_out, []))
@@ -244,6 +252,8 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     playing = {p: o for p, o in owners.items() if is_animated(o)}
     for o in owners.values():
         playing.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
+    for k in keys:
+        playing.update((o.as_pointer(), o) for o, _ in followed.get(k, ()) if is_animated(o))
     obs = list(playing.values())
     by_ptr = {**{p: candidates[p] for p in planned}, **playing}
     fps = scene.render.fps / scene.render.fps_base
@@ -260,14 +270,15 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     written: list[tuple] = []  # (plan, set name as written)
     try:
         for plan in plans:
-            set_keys = keys if plan.entries is None else [k for k in keys
-                                                          if owner(k).as_pointer() in plan.entries]
+            set_keys = keys if plan.entries is None else [
+                k for k in keys if owner(k).as_pointer() in plan.entries
+                or any(o.as_pointer() in plan.entries for o, _ in followed.get(k, ()))]
             actions = plan_actions(plan, obs)
             keeper.restore()
             with Playing(by_ptr, plan.entries):
                 keeper.from_rest(by_ptr, plan.entries)
                 span = set_range(plan, obs, scene)
-                times = key_frames(set_keys, owner, span, every_frame)
+                times = key_frames(set_keys, owner, span, every_frame, followed)
                 wanted = times.frames
                 if mode == "FRAMES":
                     wanted = _whole_frames(wanted, span, plan.name, between)
@@ -329,6 +340,18 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
         from .clips import clip_ranges, clips_line
 
         build.info(clips_line(clip_ranges(model), fps))
+
+
+def _followed(tree) -> dict:
+    """{node: [(object, bone name or None)]} of what else moves each node's frame matrix
+    (key_times.key_frames): the parents and bones left out between an object and its frame
+    parent (FrameTree.movers)."""
+    out = {}
+    for key in tree.parent:
+        movers = tree.movers(key)
+        if movers:
+            out[key] = movers
+    return out
 
 
 def _add_step_partners(wanted: dict, steps: dict, set_keys: list, ticks_per_frame: float) -> int:

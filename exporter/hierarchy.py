@@ -168,6 +168,34 @@ class FrameTree:
             return self.frame_parent(p)
         return self.twin_of.get(p.as_pointer(), p.as_pointer())
 
+    def movers(self, key) -> list[tuple[bpy.types.Object, str | None]]:
+        """What moves an object node's frame but is not written between it and its frame
+        parent: (object, None) for each Blender parent left out (Object Types, Selected Only),
+        and (armature, bone name) for each bone it hangs on that is left out (Only Deform Bones:
+        from its parent bone up to the bone whose frame stands for it). Bones have none: a kept
+        bone's ancestors are kept."""
+        if isinstance(key, tuple):
+            return []
+        out: list[tuple[bpy.types.Object, str | None]] = []
+        ob = self.obs[key]
+        while ob.parent is not None:
+            p = ob.parent
+            exported = p.as_pointer() in self.obs
+            stop = None  # the written bone frame the object hangs below, if any
+            if ob.parent_type == "BONE" and armature.has_bones(p) and ob.parent_bone in p.data.bones:
+                stop = self.bone_frame(p, ob.parent_bone) if exported and self.transparent(p) else None
+                bone = p.data.bones[ob.parent_bone]
+                while bone is not None and bone.name != stop:
+                    out.append((p, bone.name))
+                    bone = bone.parent
+            if exported and (stop is not None or not self.transparent(p)):
+                break
+            # A parent left out, or an armature written only as bones that the object does
+            # not hang below: the parent object's own motion is not in any written frame.
+            out.append((p, None))
+            ob = p
+        return out
+
 
 def _kept_bones(bones) -> dict[str, str | None]:
     """Bone name -> the nearest bone at or above it that deforms or has a deforming bone below."""

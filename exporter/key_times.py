@@ -23,6 +23,7 @@ import bpy
 import numpy as np
 
 from ..blender import keyframes
+from .armature import bone_key
 from .fcurve_pose import playing_fcurves
 from .hierarchy import is_bone
 
@@ -90,31 +91,65 @@ class KeyTimes:
     steps: dict = field(default_factory=dict)
 
 
-def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> KeyTimes:
+def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool,
+               followed: dict | None = None) -> KeyTimes:
     """The frames to write for each node: every whole frame of ``frame_span`` with
     ``every_frame`` or where F-curves do not say what plays, else the node's own keys (see the
-    module docstring). Nodes that get no frames are not written (they do not move by keys)."""
+    module docstring). Nodes that get no frames are not written (they do not move by keys).
+
+    ``followed``: {node: [(object, bone name or None)]} of what else moves the node's frame
+    matrix: the bones and objects between it and its parent frame that are not written, or the
+    ancestors of a bone that does not inherit fully. Such a node also gets every whole frame
+    from the first to the last key of those (and their keys): its local matrix is a non-linear
+    function of their channels (an arc, a 1/scale), which keys at their key times alone would
+    cut into chords."""
     every = np.arange(frame_span[0], frame_span[1] + 1, dtype=np.float64)
     cache: dict[int, dict | None] = {}
-    out = KeyTimes()
-    for k in set_keys:
-        ob = owner(k)
-        if every_frame:
-            out.frames[k] = every
-            continue
+
+    def fcurves_of(ob) -> dict | None:
         ptr = ob.as_pointer()
         if ptr not in cache:
             # Constraints (IK towards an animated target...) move what no key of its own says:
             # such an object or armature is sampled at every frame.
             cache[ptr] = None if _has_constraints(ob) else playing_fcurves(ob)
-        fcurves = cache[ptr]
+        return cache[ptr]
+
+    out = KeyTimes()
+    for k in set_keys:
+        if every_frame:
+            out.frames[k] = every
+            continue
+        fcurves = fcurves_of(owner(k))
         if fcurves is None:
             out.frames[k] = every
             continue
         out.frames[k], steps = fcurve_key_frames(_node_fcurves(k, owner, fcurves))
         if len(steps):
             out.steps[k] = steps
+        sources = (followed or {}).get(k)
+        if sources:
+            extra = _followed_frames(sources, fcurves_of, every)
+            if len(extra):
+                out.frames[k] = np.union1d(out.frames[k], extra)
     return out
+
+
+def _followed_frames(sources: list, fcurves_of, every: np.ndarray) -> np.ndarray:
+    """The keys of ``sources`` ((object, bone name or None)) and every whole frame between their
+    first and last; ``every`` where one's F-curves do not say what plays."""
+    found = []
+    for ob, bone in sources:
+        fcurves = fcurves_of(ob)
+        if fcurves is None:
+            return every
+        key = bone_key(ob, bone) if bone is not None else ob.as_pointer()
+        frames, steps = fcurve_key_frames(_node_fcurves(key, None, fcurves))
+        found += [frames, steps]
+    frames = np.unique(np.concatenate(found)) if found else np.zeros(0)
+    if len(frames) < 2:
+        return frames
+    whole = np.arange(math.ceil(frames[0]), math.floor(frames[-1]) + 1, dtype=np.float64)
+    return np.union1d(frames, whole)
 
 
 def step_partners(steps: np.ndarray, ticks_per_frame: float) -> np.ndarray:

@@ -223,3 +223,73 @@ def test_each_set_is_sampled_from_the_rest_pose(addon, clean_scene, xdir):
         only_action(addon, rig, bpy.data.actions[name])
         err, frame, mesh = worst(want[name], sample(meshes, probes))
         assert err <= EXACT, f"{name}: {mesh} at frame {frame}: {err:.3g}"
+
+
+# --- case 2: what moves an object but is not written -------------------------------------------
+
+
+def helper_rig(interpolation: str) -> None:
+    """Root (deforms Body) and Helper (does not deform, keyed Euler X 0 -> 1.5), and Prop
+    parented to Helper, hanging out to the side."""
+    rig = armature("Rig", [("Root", (0, 0, 0), (0, 0, 1), None, False),
+                           ("Helper", (0, 0, 1), (0, 0, 1.5), "Root", False)])
+    rig.data.bones["Helper"].use_deform = False
+    weighted_cube("Body", rig, "Root", 0.5, (0, 0, 0.5))
+    prop = cube("Prop", 0.3)
+    prop.parent, prop.parent_type, prop.parent_bone = rig, "BONE", "Helper"
+    prop.location = (0.0, 0.5, 0.0)
+    pb = rig.pose.bones["Helper"]
+    pb.rotation_mode = "XYZ"
+    keys(pb, "rotation_euler", [(1, (0, 0, 0)), (10, (1.5, 0, 0))], interpolation=interpolation)
+
+
+def spinner_with_prop() -> None:
+    """An empty turning about Z (0 -> 1.5 rad), Prop hanging on it one unit out."""
+    spinner = bpy.data.objects.new("Spinner", None)
+    bpy.context.scene.collection.objects.link(spinner)
+    keys(spinner, "rotation_euler", [(1, (0, 0, 0)), (10, (0, 0, 1.5))])
+    prop = cube("Prop", 0.3)
+    prop.parent = spinner
+    prop.location = (1.0, 0, 0)
+
+
+def prop_keys(addon, path) -> int:
+    model = mod(addon, "xfile_core").read_file(str(path))
+    return max((len(k.times) for s in model.animation_sets for a in s.animations if a.target == "Prop"
+                for k in a.keys), default=0)
+
+
+@pytest.mark.parametrize("interpolation", ["BEZIER", "LINEAR"])
+def test_an_object_on_a_left_out_bone_follows_it(addon, clean_scene, xdir, interpolation):
+    helper_rig(interpolation)
+    probes = [1, 4, 7, 10]
+    want = sample(["Prop", "Body"], probes)
+    at_frame(1)
+    path = xdir / "helper.x"
+    export(addon, path, deform_bones_only=True)
+    assert prop_keys(addon, path) >= 10  # every frame: Helper turns it along an arc
+    reimport(addon, path)
+    err, frame, name = worst(want, sample(["Prop", "Body"], probes))
+    assert err <= EXACT, f"{name} at frame {frame}: {err:.3g}"
+
+
+def test_an_object_on_a_left_out_empty_follows_it(addon, clean_scene, xdir):
+    spinner_with_prop()
+    probes = [1, 4, 7, 10]
+    want = sample(["Prop"], probes)
+    at_frame(1)
+    path = xdir / "spinner.x"
+    export(addon, path, object_types={"MESH"})
+    assert prop_keys(addon, path) >= 10
+    reimport(addon, path)
+    err, frame, _ = worst(want, sample(["Prop"], probes))
+    assert err <= EXACT, f"frame {frame}: {err:.3g}"
+
+
+def test_a_still_left_out_bone_adds_no_animation(addon, clean_scene, xdir):
+    helper_rig("LINEAR")
+    rig = bpy.data.objects["Rig"]
+    rig.animation_data_clear()
+    path = xdir / "still.x"
+    export(addon, path, deform_bones_only=True)
+    assert mod(addon, "xfile_core").read_file(str(path)).animation_sets == []

@@ -120,7 +120,7 @@ def test_nla_tracks_only_with_active(addon, clean_scene, xdir):
 def test_actions_that_are_not_the_exports_are_told_or_left_alone(addon, clean_scene, xdir):
     """A pose asset and an action no exported object fits are named in the left-out list; the
     action an object that is not exported plays is not this export's business."""
-    arm, made = character(addon)
+    _, made = character(addon)
     pose = made["Jump"][0]
     pose.asset_mark()
     other = link(bpy.data.objects.new("Other", None))
