@@ -181,6 +181,17 @@ def compose_rows(s: np.ndarray, q: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out
 
 
+def has_shear(m: np.ndarray, rtol: float = 1e-5) -> bool:
+    """Whether any of the (n, 4, 4) row-vector matrices is not a scale · rotation · translation
+    (:func:`compose_rows` of its :func:`decompose_rows` differs), beyond ``rtol`` of its largest
+    scale: the float noise of sampled matrices is not shear."""
+    m = np.asarray(m, dtype=np.float64)
+    s, q, t = decompose_rows(m)
+    back = compose_rows(s, q, t)
+    big = np.maximum(np.abs(s).max(axis=1), 1e-30)
+    return bool((np.abs(back[:, :3, :3] - m[:, :3, :3]).max(axis=(1, 2)) > rtol * big).any())
+
+
 def split_columns(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Column-vector 4x4s (n, 4, 4) = T · R · S as locations (n, 3), quaternions (n, 4), scales (n, 3)."""
     m = np.asarray(m, dtype=np.float64)

@@ -268,6 +268,7 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     plans = in_file_order(plans, obs)
     keeper = PoseKeeper(list(by_ptr.values()), plans)
     written: list[tuple] = []  # (plan, set name as written)
+    sheared: list[tuple[str, str, str]] = []  # (set, target, why) of the Animations with matrix keys
     try:
         for plan in plans:
             set_keys = keys if plan.entries is None else [
@@ -316,7 +317,13 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                 ticks = np.round((wanted[k] + offset) * base.ticks_per_frame).astype(np.int64)
                 target = frames[k].name
                 looks = _kept_names(k, target, owner(k))
-                anim = _animation(target, ticks, mats[k][rows], _kept(kinds, looks), _kept(options, looks))
+                kept_kinds = _kept(kinds, looks)
+                matrix = kept_kinds in (str(KEY_MATRIX), str(KEY_MATRIX_DOC))
+                if not matrix and anim_math.has_shear(mats[k][rows]):
+                    # Only matrix keys hold a sheared local matrix: for this Animation only.
+                    kept_kinds = str(KEY_MATRIX)
+                    sheared.append((aset.name, target, _why_shear(k, owner)))
+                anim = _animation(target, ticks, mats[k][rows], kept_kinds, _kept(options, looks))
                 anim.extras = _kept(kept, looks) or []
                 aset.animations.append(anim)
             model.animation_sets.append(aset)
@@ -336,6 +343,8 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
         build.warn(f"{ramps} constant-interpolation step{'s' if ramps > 1 else ''} play as a one-frame "
                    f"ramp: {why} written in frame numbers, which have no time just before a frame")
     build.info(sets_line([p for p, _ in written], left_out, [n for _, n in written]))
+    if sheared:
+        build.info(matrix_keys_line(sheared))
     if one_timeline and model.animation_sets:
         from .clips import clip_ranges, clips_line
 
@@ -345,13 +354,52 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
 def _followed(tree) -> dict:
     """{node: [(object, bone name or None)]} of what else moves each node's frame matrix
     (key_times.key_frames): the parents and bones left out between an object and its frame
-    parent (FrameTree.movers)."""
+    parent (FrameTree.movers), and the ancestors of a bone that does not inherit fully."""
     out = {}
     for key in tree.parent:
+        if is_bone(key):
+            arm_ob = tree.obs[key[1]]
+            bone = arm_ob.data.bones[key[2]]
+            if partial_inheritance(bone):
+                out[key] = [(arm_ob, b.name) for b in bone.parent_recursive]
+            continue
         movers = tree.movers(key)
         if movers:
             out[key] = movers
     return out
+
+
+def partial_inheritance(bone: bpy.types.Bone) -> bool:
+    """True when a bone's pose relative to its parent's depends on the parent's channels: it
+    does not inherit rotation, takes its location in the parent's space, or inherits scale
+    other than fully (Fix Shear differs from Full only below a bone that does not)."""
+    if bone.parent is None:
+        return False
+    if not bone.use_inherit_rotation or not bone.use_local_location:
+        return True
+    if bone.inherit_scale == "FIX_SHEAR":
+        return any(b.inherit_scale != "FULL" or not b.use_inherit_rotation for b in bone.parent_recursive)
+    return bone.inherit_scale != "FULL"
+
+
+def _why_shear(k, owner) -> str:
+    if is_bone(k):
+        bone = owner(k).data.bones[k[2]]
+        if bone.inherit_scale not in ("FULL", "FIX_SHEAR"):
+            return f"Inherit Scale {bone.inherit_scale.title()} under a non-uniformly scaled parent"
+        if not bone.use_inherit_rotation:
+            return "Inherit Rotation off under a non-uniformly scaled parent"
+    return "a non-uniformly scaled parent"
+
+
+def matrix_keys_line(sheared: list[tuple[str, str, str]]) -> str:
+    """The info line for the Animations written as matrix keys: (set, target, why) each."""
+    n = len(sheared)
+    names = ", ".join(f"'{t}' in '{s}'" for s, t, _ in sheared[:3]) + (", ..." if n > 3 else "")
+    whys = "; ".join(dict.fromkeys(w for _, _, w in sheared))
+    return (f"matrix keys written for {n} animation{'s' if n > 1 else ''} ({names}): the local matrix has "
+            f"shear ({whys}), which rotation, scale and position keys cannot hold; readers that split "
+            "matrix keys into those (D3DX, Irrlicht, Assimp and this add-on's importer) lose the shear")
 
 
 def _add_step_partners(wanted: dict, steps: dict, set_keys: list, ticks_per_frame: float) -> int:

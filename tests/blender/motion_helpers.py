@@ -143,3 +143,77 @@ def action_fcurves(ob: bpy.types.Object) -> list:
             if bag is not None:
                 out.extend(bag.fcurves)
     return out
+
+
+# --- a reference player: the file's own matrices, multiplied ------------------------------------
+
+
+def _key_at(key, t: float, rotation: bool = False) -> np.ndarray:
+    times = np.asarray(key.times, dtype=np.float64)
+    values = np.asarray(key.values, dtype=np.float64)
+    i = int(np.searchsorted(times, t, side="right")) - 1
+    if i < 0:
+        return values[0]
+    if i >= len(times) - 1:
+        return values[-1]
+    f = (t - times[i]) / (times[i + 1] - times[i])
+    a, b = values[i], values[i + 1]
+    if not rotation:
+        return a * (1 - f) + b * f
+    if a @ b < 0:
+        b = -b
+    theta = math.acos(min(1.0, float(a @ b)))
+    if theta < 1e-9:
+        return a
+    return (math.sin((1 - f) * theta) * a + math.sin(f * theta) * b) / math.sin(theta)
+
+
+def file_points(addon, path, frame: float, set_index: int = 0) -> dict:
+    """{mesh frame name: Blender world points} of a .x file at Blender ``frame``, played as the
+    format says: the frames' local matrices multiplied down the tree, matrix keys lerped,
+    scale/position keys lerped and rotation keys slerped (D3DX), skins by their SkinWeights.
+    It tells "the file is right" from "a reader loses it"."""
+    import importlib
+
+    xf = importlib.import_module(f"{addon.__name__}.xfile_core")
+    am = importlib.import_module(f"{addon.__name__}.common.anim_math")
+    axes = importlib.import_module(f"{addon.__name__}.common.axes")
+    model = xf.read_file(str(path))
+    render = bpy.context.scene.render
+    t = frame * (model.ticks_per_second or 4800) / (render.fps / render.fps_base)
+    aset = model.animation_sets[set_index] if model.animation_sets else None
+    anims = {a.target: a for a in aset.animations} if aset else {}
+
+    def local(fr) -> np.ndarray:
+        rest = np.eye(4) if fr.matrix is None else np.asarray(fr.matrix, dtype=np.float64)
+        anim = anims.get(fr.name)
+        if anim is None:
+            return rest
+        by = {k.key_type: k for k in anim.keys}
+        if 4 in by or 3 in by:
+            return _key_at(by.get(4) or by.get(3), t).reshape(4, 4)
+        s, q, p = (x[0] for x in am.decompose_rows(rest[None]))
+        s = _key_at(by[1], t) if 1 in by else s
+        q = _key_at(by[0], t, rotation=True) if 0 in by else q
+        p = _key_at(by[2], t) if 2 in by else p
+        return am.compose_rows(s[None], q[None], p[None])[0]
+
+    worlds, stack = {}, [(fr, np.eye(4)) for fr in model.frames]
+    while stack:
+        fr, parent = stack.pop()
+        worlds[fr.name] = local(fr) @ parent
+        stack += [(c, worlds[fr.name]) for c in fr.children]
+    conv = axes.conversion("-Z", "Y")
+    out = {}
+    for fr, _ in model.all_frames():
+        for m in fr.meshes:
+            pos = np.c_[np.asarray(m.positions, dtype=np.float64), np.ones(len(m.positions))]
+            if m.skin_weights:
+                pts = np.zeros_like(pos)
+                for sw in m.skin_weights:
+                    pts[sw.indices] += sw.weights[:, None] * (pos[sw.indices] @ np.asarray(sw.offset)
+                                                              @ worlds[sw.bone])
+            else:
+                pts = pos @ worlds[fr.name]
+            out[fr.name] = pts[:, :3] @ conv.T
+    return out

@@ -293,3 +293,82 @@ def test_a_still_left_out_bone_adds_no_animation(addon, clean_scene, xdir):
     path = xdir / "still.x"
     export(addon, path, deform_bones_only=True)
     assert mod(addon, "xfile_core").read_file(str(path)).animation_sets == []
+
+
+# --- case 1: bones that do not inherit fully -------------------------------------------------------
+
+
+def two_bones(inherit_scale: str = "FULL", inherit_rotation: bool = True) -> None:
+    """Upper (scale keyed (1,1,1) -> (2,0.5,1), or with ``inherit_rotation`` off its Euler X
+    0 -> 1.2) and Lower, connected, keyed once 40 degrees about its z (which mixes the axes
+    Upper scales differently), a cube skinned to Lower."""
+    rig = armature("Rig", [("Upper", (0, 0, 0), (0, 0, 0.3), None, False),
+                           ("Lower", (0, 0, 0.3), (0, 0, 0.6), "Upper", True)])
+    lower = rig.data.bones["Lower"]
+    lower.inherit_scale = inherit_scale
+    lower.use_inherit_rotation = inherit_rotation
+    pu, pl = rig.pose.bones["Upper"], rig.pose.bones["Lower"]
+    if inherit_rotation:
+        keys(pu, "scale", [(1, (1, 1, 1)), (10, (2, 0.5, 1))], interpolation="BEZIER")
+    else:
+        pu.rotation_mode = "XYZ"
+        keys(pu, "rotation_euler", [(1, (0, 0, 0)), (10, (1.2, 0, 0))], interpolation="BEZIER")
+    pl.rotation_quaternion = (np.cos(0.35), 0, 0, np.sin(0.35))
+    pl.keyframe_insert("rotation_quaternion", frame=1)
+    weighted_cube("Box", rig, "Lower", 0.3, (0, 0, 0.45))
+
+
+def key_types(addon, path) -> dict:
+    model = mod(addon, "xfile_core").read_file(str(path))
+    return {a.target: {k.key_type: len(k.times) for k in a.keys}
+            for s in model.animation_sets for a in s.animations}
+
+
+PROBES_1 = [1, 4, 7, 10]
+
+
+@pytest.mark.parametrize("mode", ["NONE", "ALIGNED", "AVERAGE"])
+def test_a_sheared_local_is_written_as_matrix_keys(addon, clean_scene, xdir, mode):
+    """Inherit Scale None (Aligned, Average) under a non-uniformly scaled parent: Lower's local
+    matrix is sheared. Its Animation alone gets matrix keys at every frame over Upper's keys;
+    the file, played as the format says, is Blender's motion; the info line says that readers
+    which split matrix keys into rotation, scale and position lose the shear."""
+    from motion_helpers import file_points
+
+    two_bones(mode)
+    want = sample(["Box"], PROBES_1)
+    at_frame(1)
+    path = xdir / f"shear_{mode}.x"
+    result = export(addon, path)
+    kinds = key_types(addon, path)
+    assert set(kinds["Lower"]) == {4} and kinds["Lower"][4] >= 10
+    assert set(kinds["Upper"]) <= {0, 1, 2}
+    (line,) = [i for i in result.infos if i.startswith("matrix keys")]
+    set_name = mod(addon, "xfile_core").read_file(str(path)).animation_sets[0].name
+    assert line.startswith(f"matrix keys written for 1 animation ('Lower' in '{set_name}'): the local matrix "
+                           f"has shear (Inherit Scale {mode.title()} under a non-uniformly scaled parent)")
+    assert "Irrlicht" in line and "lose the shear" in line
+    assert not any("matrix keys" in w for w in result.warnings)
+    got = {f: {"Box": file_points(addon, path, f)["Box"]} for f in PROBES_1}
+    err, frame, _ = worst(want, got)
+    assert err <= EXACT, f"frame {frame}: {err:.3g}"
+
+
+@pytest.mark.parametrize(("mode", "rotation"), [("FULL", True), ("FIX_SHEAR", True), ("FULL", False)])
+def test_bones_without_shear_keep_their_keys_and_round_trip(addon, clean_scene, xdir, mode, rotation):
+    """Full and Fix Shear: no matrix keys anywhere (other files keep their keys). Inherit
+    Rotation off under a rotating parent (a hinge) needs no shear, but Lower's local changes at
+    Upper's keys: it gets every frame over them and comes back exact (it was 29 % off)."""
+    two_bones(mode, rotation)
+    want = sample(["Box"], PROBES_1)
+    at_frame(1)
+    path = xdir / "full.x"
+    result = export(addon, path)
+    kinds = key_types(addon, path)
+    assert all(4 not in k for k in kinds.values())
+    assert not any(i.startswith("matrix keys") for i in result.infos)
+    if not rotation:
+        assert max(kinds["Lower"].values()) >= 10
+    reimport(addon, path)
+    err, frame, _ = worst(want, sample(["Box"], PROBES_1))
+    assert err <= EXACT, f"frame {frame}: {err:.3g}"

@@ -19,6 +19,7 @@ import interop_clients as clients
 import numpy as np
 import pytest
 from mathutils import Euler, Matrix
+from test_anim_motion import two_bones
 from test_export_common import cone_object, cube_object, export, link, mesh_object, mod, principled, set_uvs
 from test_export_common import set_point_colors as point_colors
 
@@ -28,14 +29,18 @@ ENCODINGS = ("txt", "bin", "bzip")
 READS = {"d3dx": ENCODINGS, "irr": ("txt", "bin"), "panda": ("txt",), "assimp": ENCODINGS}
 TINY = Path(__file__).resolve().parents[3] / "shared" / "corpus" / "directx-sdk-legacy-samples" / "Media" / \
     "Tiny" / "tiny.x"
-ANIMATED = ("rig", "tiny")  # the scenes whose Irrlicht vertices are compared with Blender's
+ANIMATED = ("rig", "tiny", "hinge")  # the scenes whose Irrlicht vertices are compared with Blender's
+# A bone that inherits no scale under a non-uniformly scaled parent: its local matrix is sheared,
+# written as matrix keys, which Irrlicht splits into rotation, position and scale and so loses
+# the shear (the export says so in an info line). Compared too, the loss asserted by name.
+SHEARED = ("shear",)
 TOL = 2e-6  # of the model's size (issue: Irrlicht's skinning equals Blender's deformed mesh)
 # Matrix keys (AnimationKey type 4, kept from files such as tiny.x) are split by Irrlicht into a
 # quaternion, position and scale in float32 (quaternion(matrix4x3), getScale): on tiny.x that
 # costs up to 4.0e-6 of the size at its key times, in txt, bin and 64-bit alike (1.7e-6 when the
 # same motion was written as rotation, scale and position keys). Named here, not hidden.
 MATRIX_KEY_TOL = 5e-6
-EXPECT_MATRIX_KEYS = {"rig": False, "tiny": True}
+EXPECT_MATRIX_KEYS = {"rig": False, "tiny": True, "hinge": False}
 
 
 # --- scenes ---------------------------------------------------------------------------------------
@@ -158,8 +163,19 @@ def tiny_scene(addon) -> None:
     mod(addon, "importer").import_file(bpy.context, str(TINY))
 
 
+def hinge_scene() -> None:
+    """Two bones, the lower one not inheriting rotation while the upper one turns (Bezier)."""
+    two_bones("FULL", inherit_rotation=False)
+
+
+def shear_scene() -> None:
+    """Two bones, the lower one inheriting no scale while the upper one scales to (2, 0.5, 1)."""
+    two_bones("NONE")
+
+
 SCENES = {"rig": rig_scene, "materials": materials_scene, "colours": colours_scene,
-          "hierarchy": hierarchy_scene, "ngons": ngons_scene, "tiny": tiny_scene}
+          "hierarchy": hierarchy_scene, "ngons": ngons_scene, "tiny": tiny_scene,
+          "hinge": hinge_scene, "shear": shear_scene}
 
 
 # --- Blender's deformed vertices, in the file's coordinates ----------------------------------------
@@ -223,7 +239,7 @@ def exports(addon, tmp_path_factory):
             path = folder / f"{name}.{fmt}.x"
             export(addon, path, format=fmt)
             paths[name][fmt] = path
-        if name in ANIMATED:
+        if name in ANIMATED + SHEARED:
             pts = blender_points(addon, key_times(paths[name]["txt"]))
             first = next(iter(pts.values()))
             points[name] = (pts, float(np.linalg.norm(first.max(axis=0) - first.min(axis=0))))
@@ -490,6 +506,24 @@ def test_irrlicht_skinning_equals_blenders_deformed_mesh(exports, name):
     for f in sorted(want):
         worst = max(nearest_distance(got[f], want[f]), nearest_distance(want[f], got[f]))
         assert worst <= tol * size, f"{name} tick {f}: {worst:.3g} > {tol * size:.3g}"
+
+
+def test_irrlicht_splits_sheared_matrix_keys_as_the_export_says(exports):
+    """The sheared bone's Animation is matrix keys (the file plays right as the format says:
+    test_anim_motion.py); Irrlicht splits them into rotation, position and scale, so its
+    vertices leave Blender's once the parent scales. The info line names that loss."""
+    clients.require_clients()
+    want, size = exports["points"]["shear"]
+    path = exports["paths"]["shear"]["txt"]
+    kinds = {a.target: {k.key_type for k in a.keys} for s in xfile_core.read_file(path).animation_sets
+             for a in s.animations}
+    assert kinds["Lower"] == {4} and 4 not in kinds["Upper"]
+    got = clients.irr_frames(path, sorted(want))
+    first, last = min(want), max(want)
+    off = {f: max(nearest_distance(got[f], want[f]), nearest_distance(want[f], got[f]))
+           for f in (first, last)}
+    assert off[first] <= MATRIX_KEY_TOL * size  # no shear yet: the split is exact
+    assert off[last] > 0.05 * size  # the shear lost
 
 
 def nearest_distance(a: np.ndarray, b: np.ndarray) -> float:

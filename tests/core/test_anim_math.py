@@ -190,3 +190,24 @@ def test_trs_columns():
     turn = rodrigues([0, 0, 1], math.pi / 2)[None]
     m = am.trs_columns(np.array([[1.0, 2, 3]]), turn, np.array([[2.0, 1, 1]]))
     np.testing.assert_allclose(m[0] @ [1, 0, 0, 1], [1, 4, 3, 1], atol=1e-12)  # scaled, turned, moved
+
+
+def test_has_shear_tells_a_sheared_local_from_scale_rotation_translation():
+    rot = am.quat_to_matrix(np.array([[math.cos(0.35), 0, 0, math.sin(0.35)]]))[0]
+    srt = np.eye(4)
+    srt[:3, :3] = np.diag([2.0, 0.5, 1.0]) @ rot  # row vectors: scale first, then rotate
+    srt[3, :3] = (1, 2, 3)
+    assert not am.has_shear(srt[None])
+    mirrored = srt.copy()
+    mirrored[0, :3] *= -1
+    assert not am.has_shear(mirrored[None])
+    flat = srt.copy()
+    flat[1, :3] = 0  # a zero scale axis is no shear
+    assert not am.has_shear(flat[None])
+    # Inherit Scale None under a parent scaled (2, 0.5, 1): rotate first, then undo the scale.
+    sheared = srt.copy()
+    sheared[:3, :3] = rot @ np.diag([0.5, 2.0, 1.0])
+    assert am.has_shear(np.stack([srt, sheared]))
+    noisy = srt.copy()
+    noisy[:3, :3] += 1e-7  # float32 sampling noise
+    assert not am.has_shear(noisy[None])
