@@ -97,6 +97,20 @@ def has_custom_normals(me: bpy.types.Mesh) -> bool:
     return bool(me.has_custom_normals)
 
 
+# --- Grease Pencil (exporter) ----------------------------------------------------------------
+
+# 4.2 has the legacy Grease Pencil object (type 'GPENCIL', GPv2); 4.3 replaced it with GPv3
+# (type 'GREASEPENCIL'), the only one in 5.x. Neither has faces: the exporter writes none of
+# their strokes and says so.
+GREASE_PENCIL_TYPES = frozenset(t for t in ("GPENCIL", "GREASEPENCIL")
+                                if t in bpy.types.Object.bl_rna.properties["type"].enum_items)
+
+
+def is_grease_pencil(ob: bpy.types.Object) -> bool:
+    """True for a Grease Pencil object of either kind (GPv2 in 4.2, GPv3 in 4.3+)."""
+    return ob.type in GREASE_PENCIL_TYPES
+
+
 # --- material transparency (importer) -------------------------------------------------------
 
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
+from ..blender import compat
 from ..common import axes
 from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
@@ -109,7 +110,8 @@ class SceneBuild:
             total = sum(c for _, c in cases)
             one = len(cases) == 1
             self.warn(_NOTES[kind].format(n=len(cases), total=total, s="" if one else "s",
-                                          es="" if one else "es", example=cases[0][0]))
+                                          es="" if one else "es", it="it" if one else "them",
+                                          its="its" if one else "their", example=cases[0][0]))
         self.notes.clear()
 
     def file_matrix(self, local: np.ndarray) -> np.ndarray:
@@ -128,6 +130,11 @@ _NOTES = {
                "other colour attributes keep them) in {n} mesh{es}, e.g. '{example}'",
     "loose": "{total} loose edges (in no face) are not written, .x meshes hold only faces: "
              "{n} mesh{es}, e.g. '{example}'",
+    "grease_pencil": "{n} Grease Pencil object{s} not written (.x holds meshes, not strokes; convert "
+                     "them to meshes to export them), e.g. '{example}'",
+    "grease_pencil_frame": "{n} Grease Pencil object{s} written as an empty frame for the objects parented "
+                           "to {it}, {its} strokes not (.x holds meshes; convert them to meshes to export "
+                           "them), e.g. '{example}'",
 }
 
 
@@ -191,6 +198,10 @@ def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         if ob.mode == "EDIT":
             ob.update_from_editmode()  # the evaluated depsgraph and ob.data both need the edit
     dg = build.context.evaluated_depsgraph_get()
+    kept = {o.as_pointer() for o in _exported_set(objects)}
+    for ob in objects:
+        if compat.is_grease_pencil(ob):  # strokes have no faces: say so, never drop them quietly
+            build.note("grease_pencil_frame" if ob.as_pointer() in kept else "grease_pencil", ob.name)
     build.realizer.prepare(build.context, dg, objects, build.options.apply_modifiers, build.warn)
     try:
         scene, tree, frames, corrections = _build_tree(build, objects, dg)

@@ -452,3 +452,43 @@ def test_custom_normals_stay_custom(addon, clean_scene, xdir):
     cn, _ = _corner_normals(got)
     np.testing.assert_allclose(np.unique(np.round(cn, 2), axis=0), np.unique(np.round(want, 2), axis=0),
                                atol=0.02)
+
+
+def grease_pencil(name: str) -> bpy.types.Object:
+    """A Grease Pencil object with one 4-point stroke: GPv2 in 4.2, GPv3 from 4.3 (5.x: the only one)."""
+    if bpy.app.version >= (4, 3, 0):
+        pencils = bpy.data.grease_pencils if bpy.app.version >= (5, 0, 0) else bpy.data.grease_pencils_v3
+        data = pencils.new(name)
+        drawing = data.layers.new("Lines").frames.new(1).drawing
+        drawing.add_strokes([4])
+        drawing.attributes["position"].data.foreach_set("vector", [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0])
+    else:
+        data = bpy.data.grease_pencils.new(name)
+        stroke = data.layers.new("Lines").frames.new(1).strokes.new()
+        stroke.points.add(4)
+        for p, co in zip(stroke.points, ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)), strict=True):
+            p.co = co
+    return link(bpy.data.objects.new(name, data))
+
+
+def test_grease_pencil_objects_are_named_not_dropped(addon, clean_scene, xdir):
+    cube_object("Box")
+    assert grease_pencil("Sketch").type in ("GPENCIL", "GREASEPENCIL")
+    holder = grease_pencil("Holder")
+    child = cube_object("Child", 0.2)
+    child.parent = holder
+    result = export(addon, xdir / "gp.x")
+    model = mod(addon, "xfile_core").read_file(str(xdir / "gp.x"))
+    assert sorted(f.name for f, _ in model.all_frames()) == ["Box", "Child", "Holder"]
+    lines = [w for w in result.warnings if "Grease Pencil" in w]
+    assert lines == [
+        "1 Grease Pencil object not written (.x holds meshes, not strokes; convert them to meshes to export "
+        "them), e.g. 'Sketch'",
+        "1 Grease Pencil object written as an empty frame for the objects parented to it, its strokes not "
+        "(.x holds meshes; convert them to meshes to export them), e.g. 'Holder'"]
+    # Object Types without Other: not chosen, so nothing to say.
+    result = export(addon, xdir / "gp2.x", object_types={"MESH"})
+    assert not any("Grease Pencil" in w for w in result.warnings)
+    bpy.data.objects.remove(bpy.data.objects["Sketch"])
+    bpy.data.objects.remove(holder)
+    assert not any("Grease Pencil" in w for w in export(addon, xdir / "gp3.x").warnings)
