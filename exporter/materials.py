@@ -68,7 +68,9 @@ class MaterialTable:
     names: NameTable = field(init=False)
     materials: dict[int, Material] = field(default_factory=dict)
     copies: dict[str, ImageCopy] = field(default_factory=dict)  # target name -> copy
+    baked: list[str] = field(default_factory=list)  # materials whose Mapping node the UVs carry
     _default: Material | None = None
+    _uv: dict[int, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.names = NameTable("material", self.warn)
@@ -86,6 +88,26 @@ class MaterialTable:
             found = self._convert(mat)
             self.materials[key] = found
         return found
+
+    def uv_transform(self, mat: bpy.types.Material | None):
+        """The UV transform of ``mat``'s Mapping node (uv_mapping.py), or None: worked out once
+        per material, which is then named in the info line or, when it cannot be baked, in a
+        warning."""
+        if mat is None:
+            return None
+        key = mat.as_pointer()
+        if key not in self._uv:
+            from .uv_mapping import uv_transform
+
+            found = uv_transform(mat)
+            if isinstance(found, str):
+                self.warn(f"material '{mat.name}': its Mapping node cannot be baked into the UVs ({found}); "
+                          "the texture is written unmapped")
+                found = None
+            elif found is not None:
+                self.baked.append(mat.name)
+            self._uv[key] = found
+        return self._uv[key]
 
     def all(self) -> list[Material]:
         """Every material made so far, in first-use order."""

@@ -37,7 +37,7 @@ from ..common import axes
 from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
-from . import armature
+from . import armature, uv_mapping
 from . import mesh as mesh_mod
 from .custom_data import CustomData, export_encoding, unused_materials
 from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
@@ -208,6 +208,12 @@ def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     finally:
         build.realizer.clear()
     build.flush_notes()
+    baked = build.materials.baked
+    if baked:
+        n = len(baked)
+        build.info(f"the Mapping node of {n} material{'s' if n > 1 else ''} ("
+                   + ", ".join(f"'{b}'" for b in baked[:3]) + (", ..." if n > 3 else "")
+                   + ") is baked into the written UVs")
     if build.options.export_materials:
         # The file's top-level materials no mesh used are written at the top level again.
         for mat in unused_materials(build.context):
@@ -385,6 +391,8 @@ def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slot
         return None
     arrays = mesh_mod.read_arrays(me, opts.triangulate, opts.export_normals, opts.export_uvs,
                                   opts.export_colors)
+    if slots and arrays.uv_layers:
+        _bake_uv_mappings(build, me, arrays, slots)
     if arrays.repaired_normals:
         build.warn(f"mesh '{me.name}': Blender gave {arrays.repaired_normals} normals that are not "
                    "finite numbers; the faces' normals are written for them")
@@ -411,3 +419,22 @@ def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slot
     build.stats.faces += len(mesh.faces)
     return mesh
 
+
+def _bake_uv_mappings(build: SceneBuild, me: bpy.types.Mesh, arrays, slots: tuple) -> None:
+    """The slots' Mapping nodes (uv_mapping.py) baked into the UV map written as
+    MeshTextureCoords, for the corners of each slot's faces."""
+    transforms = {k: t for k, t in ((k, build.materials.uv_transform(m)) for k, m in enumerate(slots))
+                  if t is not None}
+    main = mesh_mod.main_uv_set([name for name, _ in arrays.uv_layers])
+    if not transforms or main is None:
+        return
+    sizes = np.empty(len(me.polygons), dtype=np.int32)
+    me.polygons.foreach_get("loop_total", sizes)
+    per_face = (np.zeros(len(sizes), dtype=np.int64) if arrays.material_index is None
+                else np.clip(arrays.material_index.astype(np.int64), 0, len(slots) - 1))
+    name, uv = arrays.uv_layers[main]
+    baked, leaves = uv_mapping.bake(uv, dict(arrays.uv_layers), np.repeat(per_face, sizes), transforms)
+    arrays.uv_layers[main] = (name, baked)
+    if leaves:
+        build.warn(f"mesh '{me.name}': the baked Mapping takes UVs outside 0..1 on an image set to Clip or "
+                   "Extend; engines repeat the texture there (Direct3D's default wrap)")
