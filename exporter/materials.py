@@ -71,6 +71,7 @@ class MaterialTable:
     baked: list[str] = field(default_factory=list)  # materials whose Mapping node the UVs carry
     _default: Material | None = None
     _uv: dict[int, object] = field(default_factory=dict)
+    _udim_told: set[int] = field(default_factory=set)
 
     def __post_init__(self) -> None:
         self.names = NameTable("material", self.warn)
@@ -151,6 +152,10 @@ class MaterialTable:
         """The name to write for ``image``; ``original`` is the file's own for it, if kept."""
         raw = image.filepath_raw or image.filepath
         packed = image.packed_file is not None
+        tile_data = None
+        if image.source == "TILED" and image.tiles:
+            raw, tile_data = self._first_tile(mat, image, raw)
+            packed = tile_data is not None
         if not raw and not packed:
             self.warn(f"material '{mat.name}': image '{image.name}' has no file; no texture written")
             return None
@@ -165,11 +170,11 @@ class MaterialTable:
                 return original
             return self._reference(raw, path, image)
         if self.copy_images:
-            refusal = copy_refusal(image, path)
+            refusal = copy_refusal(image, path, None if exists else tile_data)
             if refusal:
                 self.warn(f"material '{mat.name}': {refusal}; not copied")
                 return original or (self._relative(path) if raw else None)
-            data = None if exists else bytes(image.packed_file.data)
+            data = None if exists else tile_data if tile_data is not None else bytes(image.packed_file.data)
             name = self._copy_name(mat, path, data)
             if name not in self.copies:
                 self.copies[name] = ImageCopy(path, os.path.join(self.x_dir, name), data)
@@ -179,6 +184,26 @@ class MaterialTable:
                       "disk; set Path Mode to Copy to write it beside the .x file")
             return self._relative(path) if raw else os.path.basename(path)
         return self._reference(raw, path, image)
+
+    def _first_tile(self, mat: bpy.types.Material, image: bpy.types.Image,
+                    raw: str) -> tuple[str, bytes | None]:
+        """(the file path, and its packed bytes if packed) of the tile a UDIM image is written
+        as: 1001 (the 0..1 square of UV space every engine samples), else its first tile. A .x
+        material has one texture: the other tiles are named in a warning, once per image."""
+        tiles = sorted(t.number for t in image.tiles)
+        tile = 1001 if 1001 in tiles else tiles[0]
+        u, v = (tile - 1001) % 10 + 1, (tile - 1001) // 10 + 1
+        path = raw.replace("<UDIM>", str(tile)).replace("<UVTILE>", f"u{u}_v{v}")
+        data = next((bytes(pf.packed_file.data) for pf in getattr(image, "packed_files", ())
+                     if getattr(pf, "tile_number", None) == tile), None)
+        if len(tiles) > 1 and image.as_pointer() not in self._udim_told:
+            self._udim_told.add(image.as_pointer())
+            others = [str(t) for t in tiles if t != tile]
+            self.warn(f"material '{mat.name}': image '{image.name}' has {len(tiles)} UDIM tiles; only tile "
+                      f"{tile} ('{os.path.basename(path)}') is written (a .x material has one texture); "
+                      f"tile{'s' if len(others) > 1 else ''} {', '.join(others)} "
+                      f"{'are' if len(others) > 1 else 'is'} not")
+        return path, data
 
     def _copy_name(self, mat: bpy.types.Material, path: str, data: bytes | None) -> str:
         """The file name the copy of ``path`` (or packed ``data``) gets beside the `.x` file: its
@@ -294,15 +319,16 @@ def _image_file_name(image: bpy.types.Image) -> str:
     return stem if stem.lower().endswith(ext) else stem + ext
 
 
-def copy_refusal(image: bpy.types.Image, path: str) -> str | None:
-    """Why ``image`` (its file ``path``, or its packed data) must not be copied, or None.
+def copy_refusal(image: bpy.types.Image, path: str, data: bytes | None = None) -> str | None:
+    """Why ``image`` (its file ``path``, or its packed data: ``data`` for a packed UDIM tile)
+    must not be copied, or None.
 
     Only images are copied: Blender must have decoded the image (reading its size loads it)
     and the bytes must begin as an image format Blender reads does.
     """
     packed = image.packed_file
-    if packed is not None:
-        head = bytes(packed.data[:image_files.HEAD_BYTES])
+    if data is not None or packed is not None:
+        head = bytes((data if data is not None else packed.data)[:image_files.HEAD_BYTES])
         where = f"image '{image.name}' (packed)"
     else:
         try:

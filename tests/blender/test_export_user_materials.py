@@ -139,3 +139,66 @@ def test_no_mapping_changes_nothing(addon, clean_scene, xdir):
     reimport(addon, xdir / "plain.x")
     assert uv_error(before, corners(next(o for o in bpy.data.objects if o.type == "MESH"))) <= 1e-6
     assert mod(addon, "exporter.uv_mapping").uv_transform(None) is None
+
+
+# --- UDIM images ---------------------------------------------------------------------------------
+
+
+def udim_box(folder) -> bpy.types.Image:
+    """A cube whose base colour is a UDIM image tex.<UDIM>.png with tiles 1001 and 1002."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for tile, seed in ((1001, 3), (1002, 4)):
+        img = image_file(folder / f"tex.{tile}.png", f"t{tile}", seed=seed)
+        bpy.data.images.remove(img)
+    img = bpy.data.images.load(str(folder / "tex.1001.png"))
+    img.source = "TILED"
+    img.filepath = str(folder / "tex.<UDIM>.png")
+    img.reload()
+    ob = cube("Box")
+    ob.data.uv_layers.new(name="UVMap")
+    mat = bpy.data.materials.new("Mat")
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    nt = mat.node_tree
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    nt.links.new(tex.outputs["Color"], next(n for n in nt.nodes if n.type == "BSDF_PRINCIPLED").inputs[0])
+    ob.data.materials.append(mat)
+    return img
+
+
+@pytest.mark.parametrize("mode", ["AUTO", "COPY"])
+def test_a_udim_image_writes_its_first_tile(addon, clean_scene, xdir, mode):
+    img = udim_box(xdir / "udim_src")
+    assert img.source == "TILED" and sorted(t.number for t in img.tiles) == [1001, 1002]
+    out = xdir / "out"
+    out.mkdir()
+    path = out / "udim.x"
+    result = export(addon, path, path_mode=mode)
+    (mesh,) = mod(addon, "xfile_core").read_file(str(path)).all_meshes()
+    name = mesh.material_list.materials[0].texture_filename
+    assert name == ("../udim_src/tex.1001.png" if mode == "AUTO" else "tex.1001.png")
+    if mode == "COPY":
+        assert (out / "tex.1001.png").read_bytes() == (xdir / "udim_src" / "tex.1001.png").read_bytes()
+        assert sorted(p.name for p in out.iterdir()) == ["tex.1001.png", "udim.x"]
+    assert not any("missing" in w for w in result.warnings)
+    assert [w for w in result.warnings if "UDIM" in w] == [
+        "material 'Mat': image 'tex.1001.png' has 2 UDIM tiles; only tile 1001 ('tex.1001.png') is written "
+        "(a .x material has one texture); tile 1002 is not"]
+    imported = reimport(addon, path)
+    assert not any("placeholder" in w for w in imported.warnings)
+    (back,) = [i for i in bpy.data.images if i.name.startswith("tex.1001")]
+    assert tuple(back.size) == (4, 4) and back.has_data
+
+
+def test_a_packed_udim_image_copies_its_first_tile(addon, clean_scene, xdir):
+    img = udim_box(xdir / "udim_src")
+    img.pack()
+    want = (xdir / "udim_src" / "tex.1001.png").read_bytes()
+    for p in (xdir / "udim_src").iterdir():
+        p.unlink()
+    out = xdir / "out"
+    out.mkdir()
+    result = export(addon, out / "udim.x", path_mode="COPY")
+    assert (out / "tex.1001.png").read_bytes() == want
+    assert not any("missing" in w or "not copied" in w for w in result.warnings)
