@@ -266,6 +266,8 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
     next_start, between = None, []  # one timeline: where the next set starts; sets with keys between frames
     ramps = 0  # constant steps that frame numbers can only write as a one-frame ramp
     plans = in_file_order(plans, obs)
+    for plan in plans:  # valid set names are held, so that a name made safe takes none of them
+        names.reserve(_stored_set_name(plan_actions(plan, obs)) or plan.name)
     keeper = PoseKeeper(list(by_ptr.values()), plans)
     written: list[tuple] = []  # (plan, set name as written)
     sheared: list[tuple[str, str, str]] = []  # (set, target, why) of the Animations with matrix keys
@@ -308,8 +310,7 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
             file_tps.append(base.file_tps)
             kinds = _prop_dict(actions, contract.KEYS)
             options = _prop_dict(actions, contract.ANIMATION_OPTIONS)
-            stored = next((a[contract.SET] for a in actions if a.get(contract.SET)), None)
-            name = stored or plan.name
+            name = _stored_set_name(actions) or plan.name
             aset = AnimationSet(name=names.name_for(name, name))
             aset.extras, kept = build.custom.animation_objects(actions)
             for k in set_keys:
@@ -349,6 +350,11 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
         from .clips import clip_ranges, clips_line
 
         build.info(clips_line(clip_ranges(model), fps))
+
+
+def _stored_set_name(actions: list) -> str | None:
+    """The file's own set name the importer kept on the set's actions (``x_set``), if any."""
+    return next((a[contract.SET] for a in actions if a.get(contract.SET)), None)
 
 
 def _followed(tree) -> dict:

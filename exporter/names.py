@@ -137,7 +137,12 @@ def full_name(id_block) -> str:
 
 
 class NameTable:
-    """Gives each Blender name of one kind (frames, meshes, materials) a unique valid identifier."""
+    """Gives each Blender name of one kind (frames, meshes, materials) a unique valid identifier.
+
+    Names valid as they are keep them; a changed or repeated name takes the first of ``base``,
+    ``base_1``, ``base_2``... that nobody uses and nobody holds validly (:meth:`reserve`, called
+    for every name of the kind before the walk), so that ``Box.001`` made safe never takes the
+    name of the real ``Box_001`` whatever the walk order, and only invalid names are reported."""
 
     def __init__(self, kind: str, warn: Callable[[str], None], encoding: str = "utf-8",
                  rule: NameRule = WIDE) -> None:
@@ -146,7 +151,19 @@ class NameTable:
         self.encoding = encoding  # the export's text encoding: names it cannot hold are made safe
         self.rule = rule  # what the export's target reads in its encoding
         self._used: set[str] = set()
+        self._reserved: set[str] = set()
         self._given: dict[object, str] = {}
+
+    def _why(self, name: str) -> str | None:
+        # A name with the file's own bytes (XString) reads back as it did; no reserved word does.
+        if isinstance(name, XString) and name.upper() not in RESERVED:
+            return None
+        return why_changed(name, self.rule, self.encoding)
+
+    def reserve(self, name: str) -> None:
+        """Hold ``name`` for its owner when it is valid as it is: no rename takes it."""
+        if self._why(name) is None:
+            self._reserved.add(str(name))
 
     def name_for(self, key: object, name: str, quiet: bool = False) -> str:
         """The identifier for ``key`` (first call decides; later calls return the same).
@@ -154,15 +171,15 @@ class NameTable:
         ``quiet``: no warning (for frames the user never named, e.g. instanced copies)."""
         if key in self._given:
             return self._given[key]
-        # A name with the file's own bytes (XString) reads back as it did; no reserved word does.
-        why = None if isinstance(name, XString) and name.upper() not in RESERVED else \
-            why_changed(name, self.rule, self.encoding)
-        base = name if why is None else make_safe(name, self.encoding, self.rule)
-        out = base
-        n = 1
-        while out in self._used:
-            out = f"{base}_{n}"
-            n += 1
+        why = self._why(name)
+        if why is None and name not in self._used:
+            out = name
+        else:
+            base = name if why is None else make_safe(name, self.encoding, self.rule)
+            out, n = base, 1
+            while out in self._used or out in self._reserved:
+                out = f"{base}_{n}"
+                n += 1
         self._used.add(out)
         self._given[key] = out
         if out != name and not quiet:

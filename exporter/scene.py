@@ -230,6 +230,7 @@ def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
 def _build_tree(build: SceneBuild, objects: list[bpy.types.Object], dg) -> tuple:
     """(model Scene, FrameTree, frames by node, twin corrections) of the current state."""
     tree = FrameTree(_exported_set(objects), build.options.export_skin, build.options.deform_bones_only)
+    _reserve_names(build, tree)
     corrections = twin_corrections(tree, dg)
     poser = FramePoser(tree, dg, corrections)
     scene = Scene()
@@ -296,6 +297,29 @@ def _build_tree(build: SceneBuild, objects: list[bpy.types.Object], dg) -> tuple
         world = frame.matrix @ parent_world
         stack.extend((child, frame, world) for _, child in reversed(tree.children.get(key, [])))
     return scene, tree, frames, corrections
+
+
+def _reserve_names(build: SceneBuild, tree: FrameTree) -> None:
+    """Hold every valid name of the export's frames, meshes and materials before any is given,
+    so that a name made safe never takes another datablock's (names.NameTable)."""
+    for key in tree.parent:
+        if is_bone(key):
+            build.frame_names.reserve(key[2])
+        elif not isinstance(key, tuple):
+            build.frame_names.reserve(full_name(tree.obs[key]))
+    obs = list(tree.obs.values()) + [ob for _, ob in tree.instances.values()]
+    for ob in obs:
+        if ob.type not in GEOMETRY_TYPES:
+            continue
+        if ob.data is not None:
+            build.mesh_names.reserve(full_name(ob.data))
+        if build.options.export_materials:
+            for mat in _slot_materials(ob):
+                if mat is not None:
+                    build.materials.names.reserve(full_name(mat))
+    if build.options.export_materials:
+        for mat in unused_materials(build.context):
+            build.materials.names.reserve(full_name(mat))
 
 
 def _slot_materials(ob: bpy.types.Object) -> tuple:

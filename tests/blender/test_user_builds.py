@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import bpy
 import numpy as np
+import pytest
 from test_export_common import cube_object, deformed_world, export, link, mod, principled
 
 
@@ -492,3 +493,34 @@ def test_grease_pencil_objects_are_named_not_dropped(addon, clean_scene, xdir):
     bpy.data.objects.remove(bpy.data.objects["Sketch"])
     bpy.data.objects.remove(holder)
     assert not any("Grease Pencil" in w for w in export(addon, xdir / "gp3.x").warnings)
+
+
+@pytest.mark.parametrize(("target", "odd"), [("D3DX", "Box.001"), ("IRRLICHT", "Box 001")])
+def test_a_name_made_safe_never_takes_another_datablocks(addon, clean_scene, xdir, target, odd):
+    """D3DX text changes '.', every target a space: the safe name of 'Box.001' is 'Box_001',
+    which the real Box_001 holds. The valid names keep theirs; only the invalid ones change,
+    to names nobody holds (objects, meshes and materials alike)."""
+    from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
+
+    for k, name in enumerate((odd, "Box_001", "Box")):
+        ob = cube_object(name, 0.5 + 0.25 * k)
+        mat = bpy.data.materials.new(name.replace("Box", "Mat"))
+        if mat.node_tree is None:
+            mat.use_nodes = True
+        PrincipledBSDFWrapper(mat, is_readonly=False).base_color = (0.2 * k, 0.5, 0.5)
+        ob.data.materials.append(mat)
+    path = xdir / "names.x"
+    options = mod(addon, "exporter.targets").options_for(target, global_scale=1.0)
+    result = mod(addon, "exporter").export_file(bpy.context, str(path), options)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    size = {f.name: round(float(np.ptp(np.asarray(f.meshes[0].positions)[:, 0])), 3) for f in model.frames}
+    assert size == {"Box": 1.0, "Box_001": 0.75, "Box_001_1": 0.5}
+    mats = {m.name: round(float(m.face_color[0]), 2)
+            for me in model.all_meshes() for m in me.material_list.materials}
+    assert mats == {"Mat": 0.4, "Mat_001": 0.2, "Mat_001_1": 0.0}
+    assert sorted((kind, name, out) for kind, name, out, _ in result.renamed) == [
+        ("material", odd.replace("Box", "Mat"), "Mat_001_1"), ("mesh", odd, "Box_001_1"),
+        ("object", odd, "Box_001_1")]
+    _reimport(addon, path)
+    again = mod(addon, "exporter").export_file(bpy.context, str(xdir / "again.x"), options)
+    assert again.renamed == []
