@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .arguments import build_parser, usage_error
 from .convert import convert_task
-from .plan import _RESERVED, Record, Task, plan, reserved_paths
+from .plan import _RESERVED, Record, Task, plan, prepare_outputs, reserved_paths
 from .report import Progress, print_record, write_report
 
 
@@ -35,8 +35,10 @@ def main(argv: list[str]) -> int:
     if usage:
         print(f"x_convert: {usage}", file=sys.stderr)
         return 2
-    if args.out_dir:
-        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    problem = prepare_outputs(args)
+    if problem:
+        print(f"x_convert: {problem}", file=sys.stderr)
+        return 2
     # Files changed since (this run's, or someone else's meanwhile) are never replaced by files
     # written beside an output; the margin covers the file system's coarser clock.
     since = time.time_ns() - 50_000_000

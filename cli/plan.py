@@ -152,6 +152,40 @@ def plan(args: argparse.Namespace) -> list[Task | Record]:
     return items
 
 
+def prepare_outputs(args: argparse.Namespace) -> str:
+    """Make ``--out-dir`` and ``--report``'s folder before any conversion; "" when they are
+    usable, else the one line that says why not (x_convert then stops with exit code 2: a
+    batch must not convert everything to fail at the end, nor end in a traceback)."""
+    if args.out_dir:
+        folder = Path(args.out_dir)
+        why = _folder_problem(folder)
+        if why:
+            return f"--out-dir {folder}{why}"
+    if args.report:
+        report = Path(args.report)
+        if report.is_dir():
+            return f"--report {report} is a folder, not a file"
+        why = _folder_problem(report.parent if str(report.parent) else Path("."))
+        if why:
+            return f"--report {report}: its folder{why}"
+    return ""
+
+
+def _folder_problem(folder: Path) -> str:
+    """Make ``folder`` (and its parents); "" when it is a writable folder, else the tail of a line."""
+    if folder.exists() and not folder.is_dir():
+        return " is a file, not a folder"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        return " is a file, not a folder"
+    except OSError as exc:
+        return f": cannot be made ({exc.strerror or exc})"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return " is not writable"
+    return ""
+
+
 def reserved_paths(items: list[Task | Record], args: argparse.Namespace) -> list[str]:
     """The path keys of the run's inputs and outputs (and its report): nothing written beside an
     output may replace them."""

@@ -168,3 +168,39 @@ def test_companions_never_replace_another_file(addon, capsys, sample_x, xdir):
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.import_scene.gltf(filepath=str(out / "sample.gltf"))
     assert any(img.size[0] > 0 for img in bpy.data.images)
+
+
+@pytest.mark.parametrize(("where", "says"), [
+    ("/proc/nope", "--out-dir /proc/nope: cannot be made ("),
+    ("FILE/sub", "--out-dir FILE/sub: cannot be made (Not a directory)"),
+    ("FILE", "--out-dir FILE is a file, not a folder"),
+])
+def test_an_out_dir_that_cannot_be_made_stops_at_once(addon, capsys, xdir, where, says):
+    src = grid_x(addon, xdir / "grid.x", n=2)
+    afile = xdir / "afile"
+    afile.write_text("not a folder")
+    before = snapshot(xdir)
+    out_dir = where.replace("FILE", str(afile))
+    rc = addon.cli.main([str(src), "--to", ".blend", "--out-dir", out_dir])
+    out = capsys.readouterr()
+    assert rc == 2
+    (line,) = out.err.splitlines()
+    assert line.startswith(f"x_convert: {says.replace('FILE', str(afile))}")
+    assert out.out == ""
+    assert snapshot(xdir) == before  # nothing converted, nothing made
+
+
+@pytest.mark.parametrize(("report", "says"), [
+    ("/proc/nope/r.json", "--report /proc/nope/r.json: its folder: cannot be made ("),
+    ("DIR", "--report DIR is a folder, not a file"),
+])
+def test_a_report_that_cannot_be_written_stops_before_any_conversion(addon, capsys, xdir, report, says):
+    src = grid_x(addon, xdir / "grid.x", n=2)
+    before = snapshot(xdir)
+    report = report.replace("DIR", str(xdir))
+    rc = addon.cli.main([str(src), "--to", ".blend", "--report", report])
+    err = capsys.readouterr().err
+    assert rc == 2
+    (line,) = err.splitlines()
+    assert line.startswith(f"x_convert: {says.replace('DIR', str(xdir))}")
+    assert snapshot(xdir) == before
