@@ -14,6 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from . import interrupt
 from .arguments import build_parser, usage_error
 from .convert import convert_task
 from .plan import _RESERVED, Record, Task, plan, prepare_outputs, reserved_paths
@@ -51,13 +52,16 @@ def main(argv: list[str]) -> int:
         for t in tasks:
             t.reserved_file, t.since_ns = reserved, since
         try:
-            return _run(args, items, tasks)
+            with interrupt.Handling():
+                return _run(args, items, tasks)
         finally:
             _RESERVED.pop(reserved, None)
 
 
 def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]) -> int:
-    """Convert the planned tasks, print a line each and the summary; the exit code."""
+    """Convert the planned tasks, print a line each and the summary; the exit code. A Ctrl-C
+    stops the batch: the files done are reported (and in --report, marked interrupted), the one
+    being converted leaves nothing, and the exit code is 130; the same command resumes."""
     total = len(items)
     progress = Progress(total)
     records: list[Record] = []
@@ -68,27 +72,60 @@ def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]
         print_record(rec, args.verbose)
         progress.step(rec)
 
-    if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout or args.blender):
-        from . import workers as cli_workers
+    pool = None
+    try:
+        if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout or args.blender):
+            from . import workers as cli_workers
 
-        for rec in items:
-            if isinstance(rec, Record):
+            for rec in items:
+                if isinstance(rec, Record):
+                    done(rec)
+            pool = cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout, args.blender)
+            for rec in pool:
                 done(rec)
-        for rec in cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout, args.blender):
+        else:
+            for item in items:
+                done(item if isinstance(item, Record) else convert_task(item, args.verbose))
+    except KeyboardInterrupt as stop:
+        for rec in _stopped_pool(pool, stop):  # what the workers finished meanwhile
             done(rec)
-    else:
-        for item in items:
-            done(item if isinstance(item, Record) else convert_task(item, args.verbose))
+        progress.close()
+        print(f"interrupted after {len(records)} of {total}", file=sys.stderr, flush=True)
+        _report(args, items, records, interrupted=True)
+        return interrupt.EXIT_CODE
     progress.close()
     failed = sum(r.status == "failed" for r in records)
     skipped = sum(r.status == "skipped" for r in records)
     converted = sum(r.status == "ok" for r in records)
     tail = ", ".join(f"{n} {what}" for n, what in ((skipped, "skipped"), (failed, "failed")) if n)
     print(f"{converted} of {total} converted" + (f" ({tail})" if tail else ""))
-    if args.report:
-        # In input order, whatever order the workers finished in.
-        where = {id(item): i for i, item in enumerate(items)}
-        where.update({t.src: i for i, t in enumerate(items) if isinstance(t, Task)})
-        records.sort(key=lambda r: where.get(id(r), where.get(r.input, total)))
-        write_report(Path(args.report), records)
+    _report(args, items, records)
     return 1 if failed else 0
+
+
+def _stopped_pool(pool, stop: KeyboardInterrupt) -> list[Record]:
+    """Stop the worker pool after a Ctrl-C (when it came here rather than inside the pool, it is
+    thrown into the pool so that the pool stops its workers); the records finished meanwhile."""
+    if hasattr(stop, "records"):
+        return stop.records
+    if pool is None:
+        return []
+    try:
+        pool.throw(KeyboardInterrupt)
+    except KeyboardInterrupt as inside:
+        return list(getattr(inside, "records", ()))
+    except StopIteration:
+        pass
+    return []
+
+
+def _report(args: argparse.Namespace, items: list[Task | Record], records: list[Record],
+            interrupted: bool = False) -> None:
+    if not args.report:
+        return
+    # In input order, whatever order the workers finished in.
+    total = len(items)
+    where = {id(item): i for i, item in enumerate(items)}
+    where.update({t.src: i for i, t in enumerate(items) if isinstance(t, Task)})
+    records.sort(key=lambda r: where.get(id(r), where.get(r.input, total)))
+    write_report(Path(args.report), records, interrupted)

@@ -11,6 +11,7 @@ import contextlib
 import os
 import re
 import sys
+import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -19,6 +20,7 @@ import bpy
 
 from ..common.file_checks import check_start, not_regular
 from ..common.write_policy import WritePolicy
+from . import interrupt
 from .inputs import BLENDER_FORMATS, FPE_EXT, X_EXT
 from .plan import Record, Task, _key, task_policy
 
@@ -55,8 +57,64 @@ def quiet_stdout(enabled: bool = True):
         os.close(devnull)
 
 
+@contextlib.contextmanager
+def _captured_stderr():
+    """Standard error into a temporary file meanwhile, file descriptor 2 and ``sys.stderr``
+    alike (Blender prints an operator's traceback through either); yields a function that
+    gives what was written."""
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no fd 2 at all
+        yield lambda: b""
+        return
+    with tempfile.TemporaryFile() as cap:
+        text_cap = open(cap.fileno(), "w", encoding="utf-8", errors="replace", closefd=False)  # noqa: SIM115
+        os.dup2(cap.fileno(), 2)
+        try:
+            with contextlib.redirect_stderr(text_cap):
+                def written() -> bytes:
+                    text_cap.flush()
+                    cap.seek(0)
+                    return cap.read()
+                yield written
+        finally:
+            with contextlib.suppress(Exception):
+                text_cap.flush()
+                text_cap.close()
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def _operator(fn, **kw):
+    """Call a Blender operator. An operator turns a KeyboardInterrupt raised in its Python code
+    into a printed traceback and a RuntimeError: after a Ctrl-C that output is dropped and the
+    interruption raised again; otherwise what it printed goes to stderr as usual."""
+    error = None
+    with _captured_stderr() as printed:
+        try:
+            result = fn(**kw)
+        except RuntimeError as exc:
+            error = exc
+        output = printed()
+    if interrupt.interrupted() or (error is not None and _ends_in_interrupt(str(error))):
+        raise KeyboardInterrupt
+    if output:
+        sys.stderr.write(output.decode("utf-8", "replace"))
+        sys.stderr.flush()
+    if error is not None:
+        raise error
+    return result
+
+
+def _ends_in_interrupt(report: str) -> bool:
+    lines = [ln.strip() for ln in report.strip().splitlines() if ln.strip()]
+    return bool(lines) and lines[-1].startswith("KeyboardInterrupt")
+
+
 def convert_task(task: Task, verbose: bool = False) -> Record:
-    """Run one conversion; never raises for a bad file (the record says why)."""
+    """Run one conversion; never raises for a bad file (the record says why). A Ctrl-C
+    (KeyboardInterrupt) goes through, once the staged output is discarded."""
     start = time.monotonic()
     rec = Record(task.src, task.dst, "ok")
     try:
@@ -69,6 +127,8 @@ def convert_task(task: Task, verbose: bool = False) -> Record:
     except Exception as e:  # one broken file must not stop the batch; the traceback says where
         traceback.print_exc(file=sys.stderr)
         rec.status, rec.reason = "failed", f"{type(e).__name__}: {e}"
+    # Some handlers (Cycles' version_update) swallow a KeyboardInterrupt: the run still stops.
+    interrupt.check()
     rec.seconds = round(time.monotonic() - start, 3)
     return rec
 
@@ -107,7 +167,7 @@ def convert(src: Path, dst: Path, fmt: str = "txt", float_size: int = 32, import
         dst.parent.mkdir(parents=True, exist_ok=True)
         if s_ext == d_ext == X_EXT:
             return _x_to_x(src, dst, fmt, float_size, path_mode, policy)
-        bpy.ops.wm.read_homefile(use_empty=True)
+        _operator(bpy.ops.wm.read_homefile, use_empty=True)
         warnings, infos, counts = _load(src, import_kw or {})
         more, more_infos, written = _save(dst, fmt, float_size, export_kw or {}, target, path_mode, policy)
         return warnings + more, infos + more_infos, written or counts
@@ -180,13 +240,13 @@ def _load(src: Path, import_kw: dict) -> tuple[list[str], list[str], dict[str, i
                   "armatures": sum(o.type == "ARMATURE" for o in obs)}
         return list(result.warnings), list(result.infos), counts
     if ext == ".blend":
-        bpy.ops.wm.open_mainfile(filepath=str(src))
+        _operator(bpy.ops.wm.open_mainfile, filepath=str(src))
     elif ext in (".glb", ".gltf"):
-        bpy.ops.import_scene.gltf(filepath=str(src))
+        _operator(bpy.ops.import_scene.gltf, filepath=str(src))
     elif ext == ".fbx":
-        bpy.ops.import_scene.fbx(filepath=str(src))
+        _operator(bpy.ops.import_scene.fbx, filepath=str(src))
     elif ext == ".obj":
-        bpy.ops.wm.obj_import(filepath=str(src))
+        _operator(bpy.ops.wm.obj_import, filepath=str(src))
     return [], [], {}
 
 
@@ -211,14 +271,14 @@ def _save(dst: Path, fmt: str, float_size: int, export_kw: dict, target: str = "
     try:
         path = str(staged.path)
         if ext == ".blend":
-            bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+            _operator(bpy.ops.wm.save_as_mainfile, filepath=path, copy=True)
         elif ext in (".glb", ".gltf"):
             gltf_format = 'GLB' if ext == ".glb" else 'GLTF_SEPARATE'
-            bpy.ops.export_scene.gltf(filepath=path, export_format=gltf_format)
+            _operator(bpy.ops.export_scene.gltf, filepath=path, export_format=gltf_format)
         elif ext == ".fbx":
-            bpy.ops.export_scene.fbx(filepath=path)
+            _operator(bpy.ops.export_scene.fbx, filepath=path)
         elif ext == ".obj":
-            bpy.ops.wm.obj_export(filepath=path)
+            _operator(bpy.ops.wm.obj_export, filepath=path)
         staged.commit()
     finally:
         staged.discard()

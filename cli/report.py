@@ -33,9 +33,12 @@ def print_record(rec: Record, verbose: bool = False) -> None:
         print(f"FAILED {rec.input}: {rec.reason}", file=sys.stderr, flush=True)
 
 
-def write_report(path: Path, records: list[Record]) -> None:
-    """The JSON report: one record per input, in input order where the inputs were given."""
+def write_report(path: Path, records: list[Record], interrupted: bool = False) -> None:
+    """The JSON report: one record per input, in input order where the inputs were given;
+    ``interrupted``: a Ctrl-C stopped the run (the records are the files done before it)."""
     data = {"version": 1, "records": [asdict(r) for r in records]}
+    if interrupted:
+        data["interrupted"] = True
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomically(path, [(json.dumps(data, indent=1) + "\n").encode("utf-8")])
 

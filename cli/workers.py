@@ -53,7 +53,9 @@ def worker_command(blender: str | None = None) -> tuple[list[str], bool]:
 
 
 def worker_main(verbose: bool = False) -> int:
-    """The worker's loop: tasks from stdin, records to the original stdout."""
+    """The worker's loop: tasks from stdin, records to the original stdout. A Ctrl-C is the
+    parent's to handle (it stops the workers it needs to): the worker ignores SIGINT."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.stdout.flush()
     channel = os.fdopen(os.dup(1), "w", buffering=1, encoding="utf-8")
     # Everything else printed to stdout from now on goes to stderr (verbose) or nowhere.
@@ -86,8 +88,12 @@ class _Worker:
             # user's own resources, where the extension is installed.
             del env["BLENDER_USER_RESOURCES"], env[ISOLATED]
         self.verbose = verbose
+        # Its own session (process group on Windows): a terminal's Ctrl-C reaches the parent only,
+        # which then stops the busy workers itself and removes what they were writing.
+        apart = ({"creationflags": subprocess.CREATE_NEW_PROCESS_GROUP} if os.name == "nt"
+                 else {"start_new_session": True})
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
-                                     text=True, encoding="utf-8", errors="replace", bufsize=1)
+                                     text=True, encoding="utf-8", errors="replace", bufsize=1, **apart)
 
     def read(self, prefix: str) -> str | None:
         """The rest of the next line starting with ``prefix``; None when the worker is gone."""
@@ -151,9 +157,10 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
     ``started`` once any worker did; ``broken``, the reason no worker would start before
     any did (a Blender without the extension): the other files then fail with it at once,
     while a worker that will not start again after a crash is tried again for the next file."""
-    state = {"started": False, "broken": ""} if state is None else state
+    state = _pool_state() if state is None else state
     worker: _Worker | None = None
-    while True:
+    me = threading.get_ident()
+    while not state["stop"].is_set():
         try:
             task = tasks.get_nowait()
         except queue.Empty:
@@ -173,7 +180,13 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         watchdog = threading.Timer(timeout, worker.proc.kill) if timeout else None
         if watchdog is not None:
             watchdog.start()
+        with state["lock"]:
+            state["busy"][me] = worker
+        if state["stop"].is_set():  # stopped while it was being started
+            worker.proc.kill()
         line = worker.read(RESULT_PREFIX) if worker.send(task) else None
+        with state["lock"]:
+            state["busy"].pop(me, None)
         timed_out = watchdog is not None and not watchdog.is_alive() and line is None
         if watchdog is not None:
             watchdog.cancel()
@@ -182,6 +195,9 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
             reason = worker.exit_reason()
             # What it was writing is in the output's folder under temporary names with its pid.
             remove_leftovers(Path(task.dst).parent, pid)
+            if state["stop"].is_set():
+                worker = None  # stopped by a Ctrl-C: the file is neither done nor failed
+                break
             what = (f"took longer than {timeout:g} s and its worker was stopped" if timed_out
                     else f"the worker converting it died ({reason})")
             out.put(Record(task.src, task.dst, "failed", f"{what}; a new worker goes on with the rest"))
@@ -193,23 +209,57 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         worker.close()
 
 
+def _pool_state() -> dict:
+    """What the threads of one pool share: whether a worker ever started, why none would, the
+    stop event (a Ctrl-C) and the busy workers by thread."""
+    return {"started": False, "broken": "", "stop": threading.Event(), "busy": {}, "lock": threading.Lock()}
+
+
+class PoolInterrupted(KeyboardInterrupt):
+    """A Ctrl-C stopped the pool; ``records``: the files finished but not yet handed out."""
+
+    def __init__(self, records: list[Record]) -> None:
+        super().__init__()
+        self.records = records
+
+
 def run_pool(tasks: list[Task], jobs: int, verbose: bool = False, timeout: float | None = None,
              blender: str | None = None):
     """Yield one Record per task, in the order they finish, from ``jobs`` worker processes.
 
     ``timeout``: seconds one file may take before its worker is killed (the file fails);
-    ``blender``: the Blender binary the workers run in (:func:`worker_command`).
+    ``blender``: the Blender binary the workers run in (:func:`worker_command`). A Ctrl-C
+    (KeyboardInterrupt in this thread) stops the pool: the busy workers are killed and their
+    staged files removed, the idle ones closed, and :class:`PoolInterrupted` carries the
+    records that finished meanwhile.
     """
     todo: queue.Queue = queue.Queue()
     for t in tasks:
         todo.put(t)
     out: queue.Queue = queue.Queue()
-    state = {"started": False, "broken": ""}
+    state = _pool_state()
     args = (todo, out, verbose, timeout, blender, state)
     threads = [threading.Thread(target=_serve, args=args, daemon=True) for _ in range(min(jobs, len(tasks)))]
     for th in threads:
         th.start()
-    for _ in tasks:
-        yield out.get()
+    try:
+        for _ in tasks:
+            yield out.get()
+    except KeyboardInterrupt:
+        state["stop"].set()
+        with state["lock"]:
+            busy = list(state["busy"].values())
+        for worker in busy:
+            with contextlib.suppress(OSError):
+                worker.proc.kill()
+        for th in threads:
+            th.join(timeout=60)
+        finished = []
+        while True:
+            try:
+                finished.append(out.get_nowait())
+            except queue.Empty:
+                break
+        raise PoolInterrupted(finished) from None
     for th in threads:
         th.join()

@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Ctrl-C during x_convert, for real (a SIGINT): the batch stops at once, says
+``interrupted after N of M``, leaves no partial output, exits 130, and the same command resumes.
+
+In this process the SIGINT comes inside Blender's FBX exporter (an operator, which turns the
+KeyboardInterrupt into a printed traceback and a RuntimeError) or inside our importer; with
+``--jobs 2`` x_convert runs in its own process group, which gets the SIGINT as a terminal's
+Ctrl-C gives it."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.needs_exporter
+
+
+def inputs(sample_x: Path, folder: Path, n: int) -> Path:
+    folder.mkdir(parents=True)
+    for i in range(n):
+        shutil.copy(sample_x, folder / f"m{i}.x")
+    return folder
+
+
+def interrupting(fn, on_call: int):
+    """``fn`` that sends this process a SIGINT on its ``on_call``-th call, as Ctrl-C would."""
+    calls = {"n": 0}
+
+    def wrapped(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == on_call:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)  # the KeyboardInterrupt is raised here, inside the call
+        return fn(*args, **kwargs)
+
+    return wrapped
+
+
+def leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith(".xtmp"))
+
+
+@pytest.mark.parametrize("where", ["fbx operator", "our importer"])
+def test_ctrl_c_stops_the_batch_and_the_next_run_resumes(addon, sample_x, xdir, capfd, monkeypatch, where):
+    src = inputs(sample_x, xdir / "in", 4)
+    out = xdir / "out"
+    if where == "fbx operator":
+        import io_scene_fbx.export_fbx_bin as fbx
+
+        monkeypatch.setattr(fbx, "save", interrupting(fbx.save, 2))
+    else:
+        monkeypatch.setattr(addon.importer, "import_file", interrupting(addon.importer.import_file, 2))
+    capfd.readouterr()
+    rc = addon.cli.main(["--to", ".fbx", "--out-dir", str(out), str(src)])
+    got = capfd.readouterr()
+    assert rc == 130
+    assert got.err.strip().splitlines()[-1] == "interrupted after 1 of 4"
+    assert "Traceback" not in got.err and "FAILED" not in got.err
+    assert sorted(p.name for p in out.iterdir()) == ["m0.fbx"]  # nothing half-written
+    monkeypatch.undo()
+    rc = addon.cli.main(["--to", ".fbx", "--out-dir", str(out), str(src)])
+    assert rc == 0
+    assert capfd.readouterr().out.strip().splitlines()[-1] == "3 of 4 converted (1 skipped)"
+    assert sorted(p.name for p in out.iterdir()) == [f"m{i}.fbx" for i in range(4)]
+
+
+def test_ctrl_c_with_two_workers(repo_root, sample_x, xdir):
+    """The terminal's Ctrl-C goes to x_convert's process group; the workers, in sessions of
+    their own, are stopped by x_convert, which removes what they were writing."""
+    src = inputs(sample_x, xdir / "in", 6)
+    out = xdir / "out"
+    report = xdir / "report.json"
+    cmd = [sys.executable, str(repo_root / "scripts" / "x_convert.py"), "--jobs", "2", "--to", ".fbx",
+           "--out-dir", str(out), "--report", str(report), str(src)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    first = ""
+    while not first.startswith("ok "):  # Blender may print its own start-up lines first
+        first = proc.stdout.readline()
+        assert first, proc.stderr.read()
+    os.killpg(proc.pid, signal.SIGINT)
+    rest, err = proc.communicate(timeout=300)
+    ok = [first] + [ln for ln in rest.splitlines() if ln.startswith("ok ")]
+    assert proc.returncode == 130, err
+    said = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
+    assert said == [f"interrupted after {len(ok)} of 6"]
+    assert "Traceback" not in err
+    assert leftovers(out) == []
+    assert len(list(out.glob("*.fbx"))) == len(ok)
+    doc = json.loads(report.read_text())
+    assert doc["interrupted"] is True and len(doc["records"]) == len(ok)
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.strip().splitlines()[-1] == f"{6 - len(ok)} of 6 converted ({len(ok)} skipped)"
