@@ -140,3 +140,25 @@ def test_actions_that_are_not_the_exports_are_told_or_left_alone(addon, clean_sc
     assert "'Ghost' (animates no exported object)" in line
     assert "'Jump' (a pose asset)" in line
     assert "OtherAction" not in line and "SpinnerAction" not in line
+
+
+def test_x_convert_and_the_operator_offer_the_choice(addon, clean_scene, xdir, capfd):
+    character(addon)
+    blend = xdir / "character.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    arguments = mod(addon, "cli.arguments")
+    parse = arguments.build_parser().parse_args
+    assert arguments.animation_options(parse(["a.blend"]))[1]["animation_sets"] == "ACTIONS"
+    nla = parse(["a.blend", "--animation-sets", "nla"])
+    assert arguments.animation_options(nla)[1]["animation_sets"] == "NLA"
+    for choice, want in (("actions", ["Idle", "Jump", "Run"]), ("active", ["Idle"])):
+        out = xdir / f"{choice}.x"
+        assert addon.cli.main([str(blend), "-o", str(out), "--animation-sets", choice]) == 0
+        assert [s.name for s in mod(addon, "xfile_core").read_file(str(out)).animation_sets] == want
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    path = xdir / "op.x"
+    capfd.readouterr()
+    assert bpy.ops.export_scene.directx_x(filepath=str(path), animation_sets="NLA") == {'FINISHED'}
+    assert [s.name for s in mod(addon, "xfile_core").read_file(str(path)).animation_sets] == ["Idle"]
+    said = capfd.readouterr()
+    assert "Info: 1 animation set written: 'Idle' (what plays now); left out: 'Jump'" in said.out + said.err
