@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Every engine that reads .x loads what we export: D3DX (Wine), Irrlicht, Panda3D and Assimp.
 
-Six scenes (a skinned, animated rig built here, a static mesh with three materials and two UV
-maps, vertex colours, a hierarchy, n-gons, and the corpus's tiny.x imported) are exported with
+Eight scenes (a skinned, animated rig built here, a static mesh with three materials and two UV
+maps, vertex colours, a hierarchy, n-gons, the corpus's tiny.x imported, and two two-bone rigs
+that do not inherit fully) are exported with
 the default options in txt, bin and bzip, then each reader loads the whole folder in one call
 and must find what our own reader finds in every file it reads (D3DX: all; Irrlicht: txt and
 bin; Panda3D: txt; Assimp: all). The clients come from ../shared/tools/clients/setup.sh.
