@@ -410,7 +410,8 @@ def matrix_keys_line(sheared: list[tuple[str, str, str]]) -> str:
 
 def _add_step_partners(wanted: dict, steps: dict, set_keys: list, ticks_per_frame: float) -> int:
     """Add to ``wanted`` a key one tick before every constant step of the set's nodes; the
-    number of steps that could not get one (frame numbers: no tick between two frames)."""
+    number of steps that ramp instead: in frame numbers there is no tick between two frames,
+    so the key goes on the frame before (the value held up to it, then a one-frame ramp)."""
     missed = 0
     for k in set_keys:
         at = steps.get(k)
@@ -418,6 +419,7 @@ def _add_step_partners(wanted: dict, steps: dict, set_keys: list, ticks_per_fram
             continue
         if ticks_per_frame < 2:
             missed += len(at)
+            wanted[k] = np.union1d(wanted[k], np.round(at) - 1.0)
             continue
         wanted[k] = np.union1d(wanted[k], step_partners(at, ticks_per_frame))
     return missed

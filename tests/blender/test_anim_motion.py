@@ -118,6 +118,10 @@ def test_frame_numbers_say_the_steps_ramp_and_keep_frames(addon, clean_scene, xd
     assert model.ticks_per_second in (None, 24)
     ticks = np.concatenate([k.times for s in model.animation_sets for a in s.animations for k in a.keys])
     assert ticks.max() <= 10 and np.array_equal(ticks, np.round(ticks))
+    times = {a.target: sorted({int(t) for k in a.keys for t in k.times})
+             for s in model.animation_sets for a in s.animations}
+    # The value is held up to the frame before each step: a one-frame ramp, not one over the segment.
+    assert times["Hopper"] == [1, 5, 6, 9, 10] and times["Flag"] == [1, 3, 4, 9, 10]
 
 
 def test_frame_numbers_never_fall_back_to_ticks(addon, clean_scene, xdir):
