@@ -60,6 +60,7 @@ from .action_sets import (
     set_range,
     sets_line,
 )
+from .armature import skinning_armatures
 from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, constraint_drivers, is_bone
 from .key_times import key_frames, step_partners
@@ -369,6 +370,9 @@ def _followed(tree) -> dict:
             if partial_inheritance(bone):
                 out[key] = [(arm_ob, b.name) for b in bone.parent_recursive]
             continue
+        ob = tree.obs.get(key) if not isinstance(key, tuple) else None
+        if ob is not None and tree.skin and skinning_armatures(ob, set(tree.obs)):
+            continue  # a skinned mesh follows its bones; readers do not play its frame's motion
         movers = tree.movers(key)
         if movers:
             out[key] = movers

@@ -104,15 +104,17 @@ def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: 
     function of their channels (an arc, a 1/scale), which keys at their key times alone would
     cut into chords."""
     every = np.arange(frame_span[0], frame_span[1] + 1, dtype=np.float64)
-    cache: dict[int, dict | None] = {}
+    cache: dict[tuple, dict | None] = {}
 
-    def fcurves_of(ob) -> dict | None:
-        ptr = ob.as_pointer()
-        if ptr not in cache:
+    def fcurves_of(ob, bones: bool = True) -> dict | None:
+        key = (ob.as_pointer(), bones)
+        if key not in cache:
             # Constraints (IK towards an animated target...) move what no key of its own says:
-            # such an object or armature is sampled at every frame.
-            cache[ptr] = None if _has_constraints(ob) else playing_fcurves(ob)
-        return cache[ptr]
+            # such an object or armature is sampled at every frame. An object's own motion
+            # (``bones`` False) is not moved by its pose bones' constraints.
+            constrained = _has_constraints(ob) if bones else any(c.enabled for c in ob.constraints)
+            cache[key] = None if constrained else playing_fcurves(ob)
+        return cache[key]
 
     out = KeyTimes()
     for k in set_keys:
@@ -139,7 +141,7 @@ def _followed_frames(sources: list, fcurves_of, every: np.ndarray) -> np.ndarray
     first and last; ``every`` where one's F-curves do not say what plays."""
     found = []
     for ob, bone in sources:
-        fcurves = fcurves_of(ob)
+        fcurves = fcurves_of(ob, bone is not None)
         if fcurves is None:
             return every
         key = bone_key(ob, bone) if bone is not None else ob.as_pointer()

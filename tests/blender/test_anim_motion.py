@@ -376,3 +376,26 @@ def test_bones_without_shear_keep_their_keys_and_round_trip(addon, clean_scene, 
     reimport(addon, path)
     err, frame, _ = worst(want, sample(["Box"], PROBES_1))
     assert err <= EXACT, f"frame {frame}: {err:.3g}"
+
+
+def test_what_only_bones_move_gets_no_frame_keys(addon, clean_scene, xdir):
+    """A skinned mesh and a prop parented to a rig whose bone a constraint turns: the bone is
+    sampled at every frame, but neither the skin's frame (readers play skins by their bones) nor
+    the prop's (the rig object itself does not move) is keyed."""
+    helper_rig("LINEAR")
+    rig = bpy.data.objects["Rig"]
+    body = bpy.data.objects["Body"]
+    body.parent = rig
+    target = bpy.data.objects.new("Target", None)
+    bpy.context.scene.collection.objects.link(target)
+    keys(target, "location", [(1, (0, 1, 2)), (10, (1, 1, 2))])
+    con = rig.pose.bones["Root"].constraints.new("DAMPED_TRACK")
+    con.target = target
+    prop = cube("Side", 0.2)
+    prop.parent = rig
+    path = xdir / "constrained.x"
+    export(addon, path)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    targets = {a.target for s in model.animation_sets for a in s.animations}
+    assert "Root" in targets
+    assert not targets & {"Body", "Side"}
