@@ -304,6 +304,8 @@ class PoseKeeper:
             for ptr, pair in (plan.entries or {}).items():
                 planned.setdefault(ptr, []).append(pair)
         for ob in obs:
+            if ob.library is not None:
+                continue  # linked: its channels cannot be set (nor changed by sampling)
             self.saved.append((ob, {c: tuple(getattr(ob, c)) for c in _OBJECT_CHANNELS}))
             if ob.pose is not None:
                 self.saved += [(pb, {c: tuple(getattr(pb, c)) for c in _BONE_REST}) for pb in ob.pose.bones]
@@ -320,7 +322,7 @@ class PoseKeeper:
         """The pose-bone channels other actions key but the set's own action does not, at rest."""
         for ptr, pair in (entries or {}).items():
             ob = obs[ptr]
-            if ob.pose is None:
+            if ob.pose is None or ob.library is not None:
                 continue
             own = _keyed_paths([pair])
             others = self.keyed.get(ptr, set()) - own
