@@ -9,7 +9,7 @@ and with ``assimp info FILE -r``; Assimp's process start (the same command on a 
 file) is taken off its time. Both sides are CPU seconds (``process_time`` for us, the
 child's user+system time for Assimp), best of --repeat: on a shared machine wall clocks
 swing by 2x between runs while CPU time stays put; ``--wall`` times wall clocks instead.
-Targets (issue 15): the total at most 0.7x Assimp's, no file above 1.5x.
+Targets: the total at most 0.7x Assimp's, no file above 1.5x.
 
 Then (where ``bpy`` imports, ``--imports N``, 0 to skip) the N largest skinned, animated
 corpus files are imported by our importer into an empty scene, that scene is exported to

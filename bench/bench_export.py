@@ -3,7 +3,7 @@
 
 All exporters write the same scene, one smooth, UV-mapped, wavy grid of about
 ``--triangles`` triangles with one material, best of ``--repeat``; the script prints seconds and the
-ratio to the C++ OBJ exporter (``wm.obj_export``). Targets (issue 5): binary `.x` no
+ratio to the C++ OBJ exporter (``wm.obj_export``). Targets: binary `.x` no
 slower than OBJ, text within 2x of it, both faster than FBX and glTF.
 
     ~/.cache/io_scene_x/venv-bpy-5.0.1/bin/python bench/bench_export.py [--triangles N]
@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import blender_runs as runs  # before bpy: it isolates the user resources (blender-notes §0)
+import blender_runs as runs  # before bpy: it isolates the user resources (docs/development.md#module-mode)
 import bpy
 import numpy as np
 

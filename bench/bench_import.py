@@ -10,7 +10,7 @@ the script prints seconds and the ratio to the C++ OBJ importer (``wm.obj_import
 ours, ``import_scene.fbx`` (Python), ``wm.fbx_import`` (C++, Blender 5.0+) and
 ``import_scene.gltf``.
 
-Targets (issue 3): binary `.x` at most 0.8x OBJ and faster than both FBX importers and
+Targets: binary `.x` at most 0.8x OBJ and faster than both FBX importers and
 glTF; text `.x` within 1.5x of OBJ.
 
     ~/.cache/io_scene_x/venv-bpy-5.0.1/bin/python bench/bench_import.py [--triangles N] [--profile]
@@ -27,7 +27,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import blender_runs as runs  # before bpy: it isolates the user resources (blender-notes §0)
+import blender_runs as runs  # before bpy: it isolates the user resources (docs/development.md#module-mode)
 import bpy
 import generate
 

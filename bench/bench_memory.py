@@ -8,7 +8,7 @@ a fresh process (peak resident memory is a high-water mark, so runs cannot share
 reports the process's peak RSS (``VmHWM``) before the import, with bpy loaded and the
 importer's add-on enabled, and after it; the table shows the peak and the import's share.
 
-Goal (issue 11): our import's peak at most the C++ FBX importer's.
+Goal: our import's peak at most the C++ FBX importer's.
 
     ~/.cache/io_scene_x/venv-bpy-5.0.1/bin/python bench/bench_memory.py [--triangles N] [--out DIR]
 """
@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_skinned_import as skinned
-import blender_runs as runs  # before bpy: it isolates the user resources (blender-notes §0)
+import blender_runs as runs  # before bpy: it isolates the user resources (docs/development.md#module-mode)
 import bpy
 import generate
 

@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import blender_runs as runs  # before bpy: it isolates the user resources (blender-notes §0)
+import blender_runs as runs  # before bpy: it isolates the user resources (docs/development.md#module-mode)
 import bpy
 from bench_corpus import DEFAULT_CORPUS, corpus_files
 

@@ -13,7 +13,7 @@ stricter goals, binary at most 1.0x and text at most 1.5x of the C++ FBX importe
 
     ~/.cache/io_scene_x/venv-bpy-5.0.1/bin/python bench/bench_skinned_import.py [--triangles N ...]
 
-Where the time goes (issue 11 profile: cProfile and perf_counter/process_time around the
+Where the time goes (profile: cProfile and perf_counter/process_time around the
 passes of importer/__init__.py, bpy 5.0.1, 2 shared cores, CPU seconds, best of 3):
 
     1M triangles (501k vertices, 2M weights)   bin    txt
@@ -52,7 +52,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import blender_runs as runs  # before bpy: it isolates the user resources (blender-notes §0)
+import blender_runs as runs  # before bpy: it isolates the user resources (docs/development.md#module-mode)
 import bpy
 import generate
 

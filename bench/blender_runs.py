@@ -2,7 +2,7 @@
 """What the Blender benchmarks share: timed runs, Blender's own importers and exporters, the tables.
 
 Imported by bench_import.py, bench_skinned_import.py and bench_export.py before they import bpy:
-importing this module isolates the user resources first (blender-notes §0) and puts
+importing this module isolates the user resources first (docs/development.md#module-mode) and puts
 scripts/ (dev_extension) on sys.path.
 """
 
@@ -106,7 +106,8 @@ def dev_extension_enabled() -> Iterator[dev_extension.DevExtension]:
     try:
         yield ext
     finally:
-        # bpy 4.2 segfaults at exit while add-on operators are still registered (blender-notes §0).
+        # bpy 4.2 segfaults at exit while add-on operators are still registered
+        # (docs/development.md#module-mode).
         for module in ADDONS.values():
             addon_utils.disable(module, default_set=False)
         dev_extension.disable(ext)

@@ -97,6 +97,20 @@ def has_custom_normals(me: bpy.types.Mesh) -> bool:
     return bool(me.has_custom_normals)
 
 
+# --- Grease Pencil (exporter) ----------------------------------------------------------------
+
+# 4.2 has the legacy Grease Pencil object (type 'GPENCIL', GPv2); 4.3 replaced it with GPv3
+# (type 'GREASEPENCIL'), the only one in 5.x. Neither has faces: the exporter writes none of
+# their strokes and says so.
+GREASE_PENCIL_TYPES = frozenset(t for t in ("GPENCIL", "GREASEPENCIL")
+                                if t in bpy.types.Object.bl_rna.properties["type"].enum_items)
+
+
+def is_grease_pencil(ob: bpy.types.Object) -> bool:
+    """True for a Grease Pencil object of either kind (GPv2 in 4.2, GPv3 in 4.3+)."""
+    return ob.type in GREASE_PENCIL_TYPES
+
+
 # --- material transparency (importer) -------------------------------------------------------
 
 
@@ -110,7 +124,7 @@ def set_alpha_blend(mat: bpy.types.Material) -> None:
         mat.blend_method = "BLEND"
 
 
-# --- actions and slots (importer animation, issue 4) ------------------------------------------
+# --- actions and slots (importer animation) ------------------------------------------
 
 # 4.4 introduced slotted actions and 5.0 removed Action.fcurves/groups/id_root: F-curves then
 # live in a channelbag per (layer strip, slot). 4.2 and 4.3 have one flat F-curve list per

@@ -14,8 +14,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from . import interrupt
 from .arguments import build_parser, usage_error
-from .plan import _RESERVED, Record, Task, plan, reserved_paths
+from .plan import _RESERVED, Record, Task, plan, prepare_outputs, reserved_paths
 from .report import Progress, print_record, write_report
 from .tasks import run_task
 
@@ -39,13 +40,10 @@ def main(argv: list[str]) -> int:
     if usage:
         print(f"x_convert: {usage}", file=sys.stderr)
         return 2
-    for folder in (args.out_dir, args.asset_library):
-        try:
-            if folder:
-                Path(folder).mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            print(f"x_convert: cannot make the folder {folder}: {e.strerror or e}", file=sys.stderr)
-            return 2
+    problem = prepare_outputs(args)
+    if problem:
+        print(f"x_convert: {problem}", file=sys.stderr)
+        return 2
     # Files changed since (this run's, or someone else's meanwhile) are never replaced by files
     # written beside an output; the margin covers the file system's coarser clock.
     since = time.time_ns() - 50_000_000
@@ -63,13 +61,16 @@ def main(argv: list[str]) -> int:
         for t in tasks:
             t.reserved_file, t.since_ns = reserved, since
         try:
-            return _run(args, items, tasks)
+            with interrupt.Handling():
+                return _run(args, items, tasks)
         finally:
             _RESERVED.pop(reserved, None)
 
 
 def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]) -> int:
-    """Convert the planned tasks, print a line each and the summary; the exit code."""
+    """Convert the planned tasks, print a line each and the summary; the exit code. A Ctrl-C
+    stops the batch: the files done are reported (and in --report, marked interrupted), the one
+    being converted leaves nothing, and the exit code is 130; the same command resumes."""
     total = len(items)
     progress = Progress(total)
     records: list[Record] = []
@@ -80,17 +81,27 @@ def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]
         print_record(rec, args.verbose)
         progress.step(rec)
 
-    if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout or args.blender):
-        from . import workers as cli_workers
+    pool = None
+    try:
+        if tasks and ((args.jobs > 1 and len(tasks) > 1) or args.timeout or args.blender):
+            from . import workers as cli_workers
 
-        for rec in items:
-            if isinstance(rec, Record):
+            for rec in items:
+                if isinstance(rec, Record):
+                    done(rec)
+            pool = cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout, args.blender)
+            for rec in pool:
                 done(rec)
-        for rec in cli_workers.run_pool(tasks, args.jobs, args.verbose, args.timeout, args.blender):
+        else:
+            for item in items:
+                done(item if isinstance(item, Record) else run_task(item, args.verbose))
+    except KeyboardInterrupt as stop:
+        for rec in _stopped_pool(pool, stop):  # what the workers finished meanwhile
             done(rec)
-    else:
-        for item in items:
-            done(item if isinstance(item, Record) else run_task(item, args.verbose))
+        progress.close()
+        print(f"interrupted after {len(records)} of {total}", file=sys.stderr, flush=True)
+        _report(args, items, records, interrupted=True)
+        return interrupt.EXIT_CODE
     progress.close()
     failed = sum(r.status == "failed" for r in records)
     skipped = sum(r.status == "skipped" for r in records)
@@ -107,10 +118,33 @@ def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]
         for e in errors:
             print(f"x_convert: {e}", file=sys.stderr)
         extra = report_extra(args)
-    if args.report:
-        # In input order, whatever order the workers finished in.
-        where = {id(item): i for i, item in enumerate(items)}
-        where.update({t.src: i for i, t in enumerate(items) if isinstance(t, Task)})
-        records.sort(key=lambda r: where.get(id(r), where.get(r.input, total)))
-        write_report(Path(args.report), records, extra)
+    _report(args, items, records, extra=extra)
     return 1 if failed or errors else 0
+
+
+def _stopped_pool(pool, stop: KeyboardInterrupt) -> list[Record]:
+    """Stop the worker pool after a Ctrl-C (when it came here rather than inside the pool, it is
+    thrown into the pool so that the pool stops its workers); the records finished meanwhile."""
+    if hasattr(stop, "records"):
+        return stop.records
+    if pool is None:
+        return []
+    try:
+        pool.throw(KeyboardInterrupt)
+    except KeyboardInterrupt as inside:
+        return list(getattr(inside, "records", ()))
+    except StopIteration:
+        pass
+    return []
+
+
+def _report(args: argparse.Namespace, items: list[Task | Record], records: list[Record],
+            interrupted: bool = False, extra: dict | None = None) -> None:
+    if not args.report:
+        return
+    # In input order, whatever order the workers finished in.
+    total = len(items)
+    where = {id(item): i for i, item in enumerate(items)}
+    where.update({t.src: i for i, t in enumerate(items) if isinstance(t, Task)})
+    records.sort(key=lambda r: where.get(id(r), where.get(r.input, total)))
+    write_report(Path(args.report), records, extra, interrupted)

@@ -57,6 +57,7 @@ class Record:
     counts: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
     asset: dict = field(default_factory=dict)  # --asset-library: name, catalog, tags, preview time...
+    infos: list[str] = field(default_factory=list)  # what the importer and exporter chose (--verbose)
 
 
 def strip_encoding(stem: str) -> str:
@@ -153,6 +154,42 @@ def plan(args: argparse.Namespace) -> list[Task | Record]:
         items.append(Task(str(src), str(dst), args.format, int(args.float_size), path_mode, args.target,
                           import_kw, export_kw, overwrite=bool(args.overwrite)))
     return items
+
+
+def prepare_outputs(args: argparse.Namespace) -> str:
+    """Make ``--out-dir`` (or ``--asset-library``) and ``--report``'s folder before any
+    conversion; "" when they are usable, else the one line that says why not (x_convert then
+    stops with exit code 2: a batch must not convert everything to fail at the end, nor end in
+    a traceback)."""
+    library = getattr(args, "asset_library", None)
+    for flag, value in (("--out-dir", args.out_dir), ("--asset-library", library)):
+        if value:
+            why = _folder_problem(Path(value))
+            if why:
+                return f"{flag} {value}{why}"
+    if args.report:
+        report = Path(args.report)
+        if report.is_dir():
+            return f"--report {report} is a folder, not a file"
+        why = _folder_problem(report.parent if str(report.parent) else Path("."))
+        if why:
+            return f"--report {report}: its folder{why}"
+    return ""
+
+
+def _folder_problem(folder: Path) -> str:
+    """Make ``folder`` (and its parents); "" when it is a writable folder, else the tail of a line."""
+    if folder.exists() and not folder.is_dir():
+        return " is a file, not a folder"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        return " is a file, not a folder"
+    except OSError as exc:
+        return f": cannot be made ({exc.strerror or exc})"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return " is not writable"
+    return ""
 
 
 def reserved_paths(items: list[Task | Record], args: argparse.Namespace) -> list[str]:

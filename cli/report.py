@@ -19,6 +19,9 @@ def print_record(rec: Record, verbose: bool = False) -> None:
     shown = rec.warnings if verbose or len(rec.warnings) <= MAX_WARNINGS else rec.warnings[:MAX_WARNINGS - 1]
     for w in shown:
         print(f"warning {rec.input}: {w}", file=sys.stderr)
+    if verbose:
+        for line in rec.infos:
+            print(f"info {rec.input}: {line}", file=sys.stderr)
     if len(shown) < len(rec.warnings):
         print(f"warning {rec.input}: {len(rec.warnings) - len(shown)} more warnings "
               "(--report or --verbose lists them all)", file=sys.stderr)
@@ -38,10 +41,14 @@ def record_dict(rec: Record) -> dict:
     return out
 
 
-def write_report(path: Path, records: list[Record], extra: dict | None = None) -> None:
+def write_report(path: Path, records: list[Record], extra: dict | None = None,
+                 interrupted: bool = False) -> None:
     """The JSON report: one record per input, in input order where the inputs were given;
-    ``extra``: more top-level entries (an asset library's)."""
+    ``extra``: more top-level entries (an asset library's); ``interrupted``: a Ctrl-C stopped
+    the run (the records are the files done before it)."""
     data = {"version": 1, **(extra or {}), "records": [record_dict(r) for r in records]}
+    if interrupted:
+        data["interrupted"] = True
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomically(path, [(json.dumps(data, indent=1) + "\n").encode("utf-8")])
 

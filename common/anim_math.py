@@ -3,7 +3,7 @@
 
 Conventions: quaternions are (w, x, y, z), Hamilton; a quaternion's matrix is the
 column-vector rotation matrix (Blender's), which is also the file's row-vector matrix as
-written (FORMAT.md §6). Row-vector file matrices are ``Local = S · R · T``.
+written (docs/format.md#rotation-keys). Row-vector file matrices are ``Local = S · R · T``.
 """
 
 from __future__ import annotations
@@ -168,7 +168,7 @@ def decompose_rows(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Row-vector 4x4s (n, 4, 4) = S · R · T as scales (n, 3), quaternions (n, 4), translations (n, 3)."""
     m = np.asarray(m, dtype=np.float64)
     s, r = split_rows(m[:, :3, :3])
-    # R as written in the file (row vectors) is the Hamilton matrix of q (FORMAT.md §6).
+    # R as written in the file (row vectors) is the Hamilton matrix of q (docs/format.md#rotation-keys).
     return s, matrix_to_quat(r), m[:, 3, :3].copy()
 
 
@@ -179,6 +179,17 @@ def compose_rows(s: np.ndarray, q: np.ndarray, t: np.ndarray) -> np.ndarray:
     out[:, 3, :3] = t
     out[:, 3, 3] = 1.0
     return out
+
+
+def has_shear(m: np.ndarray, rtol: float = 1e-5) -> bool:
+    """Whether any of the (n, 4, 4) row-vector matrices is not a scale · rotation · translation
+    (:func:`compose_rows` of its :func:`decompose_rows` differs), beyond ``rtol`` of its largest
+    scale: the float noise of sampled matrices is not shear."""
+    m = np.asarray(m, dtype=np.float64)
+    s, q, t = decompose_rows(m)
+    back = compose_rows(s, q, t)
+    big = np.maximum(np.abs(s).max(axis=1), 1e-30)
+    return bool((np.abs(back[:, :3, :3] - m[:, :3, :3]).max(axis=(1, 2)) > rtol * big).any())
 
 
 def split_columns(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

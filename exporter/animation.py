@@ -1,15 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Animation -> AnimationSets with the keys that exist (issue 8).
+"""Animation -> AnimationSets with the keys that exist.
 
-Which times: per bone (or object), the union of its own transform F-curves' key times
-(keys the importer added between the file's keys, type GENERATED, left out), and the whole
-frames inside segments that are not linear (Bezier and the like: the file can only
-interpolate linearly), except segments that hold one value throughout (equal keys, and level
-handles where Bezier): their end keys say it all, however far apart. *Sample every frame*
-(``ExportOptions.sample_every_frame``) writes every whole frame of the set's range instead,
-for rigs that constraints, IK or drivers move; objects whose F-curves do not say what plays
-(playing NLA strips, drivers) are sampled at every frame anyway. :func:`key_frames` is the
-one place that decides.
+Which times: key_times.py. Which sets, and how each is made the only thing that plays:
+action_sets.py.
 
 What is written is what plays at those times: the transform F-curves are evaluated and
 composed as Blender does (fcurve_pose.py), with no depsgraph evaluation per frame; objects
@@ -23,29 +16,26 @@ properties, importer/animation.py): frame numbers stay frame numbers, ticks keep
 and the file's AnimTicksPerSecond comes back (or stays absent). A new action is written at
 4800 ticks per second with AnimTicksPerSecond; times are integers in the chosen base, which
 is refined (more ticks per second) rather than moving a key.
-Sets: the first is what plays now (named after the first active action by object name);
-then one per action stashed in an NLA track (the importer stashes every further set
-there), sampled by making it the only thing playing on its objects for the moment
-(action and slot assigned, NLA off) and putting the user's assignment back afterwards.
-Sets that all came from one file are written in that file's order (``x_set_index``).
 
 Sets on one timeline (``ExportOptions.one_timeline``, the Irrlicht / Luanti target): Irrlicht
 and Luanti append every set's keys to one timeline per joint and ignore AnimTicksPerSecond,
 so the sets are written in frame numbers one after another (the first at its own frames,
 from 0 at the earliest; each next one frame after the previous one's last key), every node
-of a set's objects keyed in it (see :func:`_on_one_timeline`); exporter/clips.py reports the
-ranges.
+of a set's objects keyed in it (see :func:`_keyed_at_ends`); exporter/clips.py reports the
+ranges. Key Times *Frame Numbers* writes whole frames too (a node keyed between frames is
+sampled at every frame, with a warning), never ticks in their place.
+
+A constant step (key_times.py) gets a key one tick before it once the set's time base is
+known; in frame numbers there is none, and the warning counts the steps that ramp over a frame.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
-from ..blender import compat, keyframes
 from ..common import anim_math, contract, timebase
 from ..common.contract import target_key
 from ..xfile_core.model import (
@@ -60,49 +50,54 @@ from ..xfile_core.model import (
     Frame,
     Scene,
 )
-from .fcurve_pose import FCurvePoser, playing_fcurves
+from .action_sets import (
+    Playing,
+    PoseKeeper,
+    in_file_order,
+    is_animated,
+    plan_actions,
+    plan_sets,
+    set_range,
+    sets_line,
+)
+from .armature import skinning_armatures
+from .fcurve_pose import FCurvePoser
 from .hierarchy import FramePoser, constraint_drivers, is_bone
+from .key_times import key_frames, step_partners
 from .names import NameTable, unnumbered
 
 
-def _is_animated(ob: bpy.types.Object) -> bool:
-    ad = ob.animation_data
-    return ad is not None and (ad.action is not None or len(ad.nla_tracks) > 0 or len(ad.drivers) > 0)
-
-
-def animated_keys(tree) -> list:
-    """Nodes of the frame tree whose local matrix is animated."""
-    keys = []
-    moves: dict[int, bool] = {}  # per object: animated, or moved by constraints (IK to an animated target)
+def tree_owners(tree) -> list[bpy.types.Object]:
+    """The exported objects that own frames of the tree (armatures through their bones)."""
+    out: dict[int, bpy.types.Object] = {}
     for key in tree.parent:
         if isinstance(key, tuple) and not is_bone(key):
             continue  # objects inside collection instances: not animated (not done)
         ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
-        if ob.as_pointer() not in moves:
-            moves[ob.as_pointer()] = _is_animated(ob) or bool(constraint_drivers(ob, _is_animated))
-        if moves[ob.as_pointer()]:
+        out.setdefault(ob.as_pointer(), ob)
+    return list(out.values())
+
+
+def animated_keys(tree, planned: set[int] = frozenset(), followed: dict | None = None) -> list:
+    """Nodes of the frame tree whose local matrix is animated (``planned``: pointers of objects
+    a planned set animates, which may have no animation data of their own; ``followed``: what
+    else moves a node, key_times.key_frames)."""
+    keys = []
+    moves: dict[int, bool] = {}  # per object: animated, or moved by constraints (IK to an animated target)
+
+    def moving(ob) -> bool:
+        ptr = ob.as_pointer()
+        if ptr not in moves:
+            moves[ptr] = is_animated(ob) or ptr in planned or bool(constraint_drivers(ob, is_animated))
+        return moves[ptr]
+
+    for key in tree.parent:
+        if isinstance(key, tuple) and not is_bone(key):
+            continue  # objects inside collection instances: not animated (not done)
+        ob = tree.obs[key[1]] if is_bone(key) else tree.obs[key]
+        if moving(ob) or any(moving(o) for o, _ in (followed or {}).get(key, ())):
             keys.append(key)
     return keys
-
-
-def frame_range(obs: list[bpy.types.Object], scene: bpy.types.Scene) -> tuple[int, int]:
-    """Whole frames covering what plays on the animated objects (the scene range without any):
-    their actions, and the NLA strips that are not muted, where they sit in the scene.
-
-    Muted tracks do not play: the importer stashes every further AnimationSet in one, and
-    counting them stretched the first set to the longest set's length."""
-    lo, hi = math.inf, -math.inf
-    for ob in obs:
-        ad = ob.animation_data
-        spans = [tuple(ad.action.frame_range)] if ad.action is not None else []
-        if ad.use_nla:
-            spans += [(s.frame_start, s.frame_end) for t in ad.nla_tracks if not t.mute
-                      for s in t.strips if not s.mute]
-        for a, b in spans:
-            lo, hi = min(lo, a), max(hi, b)
-    if lo is math.inf:
-        return scene.frame_start, scene.frame_end
-    return math.floor(lo), math.ceil(hi)
 
 
 def matrices_to_srt(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -110,73 +105,6 @@ def matrices_to_srt(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     the quaternions sign-continuous (neighbours on the same side, so slerp takes the short way)."""
     scale, q, pos = anim_math.decompose_rows(m)
     return anim_math.make_continuous(q), scale, pos
-
-
-@dataclass
-class SetPlan:
-    """One AnimationSet to sample: ``entries`` maps an object to the (action, slot) it plays;
-    ``None`` means what plays now, untouched."""
-
-    name: str
-    entries: dict[int, tuple] | None = None
-
-
-def plan_sets(obs: list[bpy.types.Object]) -> list[SetPlan]:
-    """What plays now, then every action stashed in an NLA track (one set per action; in 4.2,
-    where an action animates one ID, actions named ``<set>|<object>`` join set ``<set>``)."""
-    ordered = sorted(obs, key=lambda o: o.name)
-    active = next((o.animation_data.action for o in ordered if o.animation_data.action is not None), None)
-    plans = [SetPlan(set_name(active) if active else "Animation")]
-    stashed: dict[str, SetPlan] = {}
-    for ob in ordered:
-        ad = ob.animation_data
-        for track in ad.nla_tracks:
-            for strip in track.strips:
-                act = strip.action
-                if act is None or act == ad.action:
-                    continue
-                name = set_name(act)
-                if name == plans[0].name:
-                    continue
-                plan = stashed.setdefault(name, SetPlan(name, {}))
-                plan.entries.setdefault(ob.as_pointer(), (act, getattr(strip, "action_slot", None)))
-    return plans + list(stashed.values())
-
-
-def set_name(action: bpy.types.Action) -> str:
-    """The AnimationSet an action belongs to: its name, without the importer's ``|<object>``
-    suffix in 4.2 (where one action animates one ID, so a set is one action per object)."""
-    return action.name if compat.HAS_SLOTTED_ACTIONS else action.name.split("|")[0]
-
-
-class _Playing:
-    """Make ``entries`` the only thing playing on their objects, and put everything back after."""
-
-    def __init__(self, obs: dict[int, bpy.types.Object], entries: dict[int, tuple] | None) -> None:
-        self.obs = obs
-        self.entries = entries or {}
-        self.saved: list[tuple] = []
-
-    def __enter__(self):
-        for ptr, (act, slot) in self.entries.items():
-            ad = self.obs[ptr].animation_data
-            self.saved.append((self.obs[ptr], ad.action, getattr(ad, "action_slot", None), ad.use_nla))
-            ad.use_nla = False
-            compat.assign_action(self.obs[ptr], act, slot)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for ob, act, slot, use_nla in reversed(self.saved):
-            compat.assign_action(ob, act, slot)
-            ob.animation_data.use_nla = use_nla
-
-
-def _set_range(plan: SetPlan, obs: list[bpy.types.Object], scene) -> tuple[int, int]:
-    if plan.entries is None:
-        return frame_range(obs, scene)
-    lo = min(act.frame_range[0] for act, _ in plan.entries.values())
-    hi = max(act.frame_range[1] for act, _ in plan.entries.values())
-    return math.floor(lo), math.ceil(hi)
 
 
 def _file_matrices(build, local: np.ndarray) -> np.ndarray:
@@ -240,108 +168,6 @@ def sample_locals(build, scene, tree, dg, corrections, set_keys: list, owner, sa
     return mats
 
 
-# --- which times: the keys that exist ---------------------------------------------------------
-
-
-def _node_fcurves(k, owner, fcurves: dict) -> list:
-    """The transform F-curves of node ``k`` among its owner's playing ``fcurves``."""
-    if is_bone(k):
-        prefix = f'pose.bones["{bpy.utils.escape_identifier(k[2])}"].'
-        return [fc for (path, _), fc in fcurves.items() if path.startswith(prefix)]
-    return [fc for (path, _), fc in fcurves.items() if not path.startswith("pose.")]
-
-
-def fcurve_key_frames(fcs: list) -> np.ndarray:
-    """Key frames of F-curves: their keys (not the importer's GENERATED ones), plus every whole
-    frame inside a segment that is not linear, since the file interpolates linearly."""
-    out = []
-    for fc in fcs:
-        kp = fc.keyframe_points
-        n = len(kp)
-        if not n:
-            continue
-        co = np.empty(2 * n, dtype=np.float32)
-        kp.foreach_get("co", co)
-        frames = co[0::2].astype(np.float64)
-        kinds = np.empty(n, dtype=np.int32)
-        kp.foreach_get("type", kinds)
-        interp = np.empty(n, dtype=np.int32)
-        kp.foreach_get("interpolation", interp)
-        out.append(frames[kinds != keyframes.GENERATED])
-        for i in np.flatnonzero((interp[:-1] != keyframes.LINEAR) & ~_flat_segments(kp, co[1::2], interp)):
-            a, b = frames[i], frames[i + 1]
-            inside = np.arange(math.floor(a) + 1, math.ceil(b))
-            out.append(inside[(inside > a) & (inside < b)].astype(np.float64))
-    return np.unique(np.concatenate(out)) if out else np.zeros(0)
-
-
-def _flat_segments(kp, values: np.ndarray, interp: np.ndarray) -> np.ndarray:
-    """Per segment between two keys: whether the curve holds one value all along it. Equal keys
-    are flat for every interpolation that eases from one to the other (all but ELASTIC, which
-    swings by its amplitude), and for BEZIER when both handles inside the segment are level too."""
-    n = len(values)
-    right = np.empty(2 * n, dtype=np.float32)
-    left = np.empty(2 * n, dtype=np.float32)
-    kp.foreach_get("handle_right", right)
-    kp.foreach_get("handle_left", left)
-    same = (values[:-1] == values[1:]) & (interp[:-1] != keyframes.ELASTIC)
-    level = (right[1::2][:-1] == values[:-1]) & (left[1::2][1:] == values[1:])
-    return same & ((interp[:-1] != keyframes.BEZIER) | level)
-
-
-def key_frames(set_keys: list, owner, frame_span: tuple[int, int], every_frame: bool) -> dict:
-    """{node: the frames to write for it}: every whole frame of ``frame_span`` with
-    ``every_frame`` or where F-curves do not say what plays, else the node's own keys (see the
-    module docstring). Nodes that get no frames are not written (they do not move by keys)."""
-    every = np.arange(frame_span[0], frame_span[1] + 1, dtype=np.float64)
-    cache: dict[int, dict | None] = {}
-    out = {}
-    for k in set_keys:
-        ob = owner(k)
-        if every_frame:
-            out[k] = every
-            continue
-        ptr = ob.as_pointer()
-        if ptr not in cache:
-            # Constraints (IK towards an animated target...) move what no key of its own says:
-            # such an object or armature is sampled at every frame.
-            cache[ptr] = None if _has_constraints(ob) else playing_fcurves(ob)
-        fcurves = cache[ptr]
-        out[k] = every if fcurves is None else fcurve_key_frames(_node_fcurves(k, owner, fcurves))
-    return out
-
-
-def _has_constraints(ob: bpy.types.Object) -> bool:
-    """True when an enabled constraint acts on ``ob`` or on one of its pose bones."""
-    if any(c.enabled for c in ob.constraints):
-        return True
-    return ob.pose is not None and any(c.enabled for pb in ob.pose.bones for c in pb.constraints)
-
-
-# --- time base ----------------------------------------------------------------------------
-
-
-def in_file_order(plans: list[SetPlan], obs: list) -> list[SetPlan]:
-    """The sets in the order of the file they came from, when each is one of its sets (an
-    action the importer made, with its place); else as planned (what plays first)."""
-    places = []
-    for plan in plans:
-        found = {a.get(contract.SET_INDEX) for a in _plan_actions(plan, obs)}
-        if len(found) != 1 or not isinstance(next(iter(found)), int):
-            return plans
-        places.append(next(iter(found)))
-    if len(set(places)) != len(places):
-        return plans  # sets of several files: no one order
-    return [p for _, p in sorted(zip(places, plans, strict=True), key=lambda x: x[0])]
-
-
-def _plan_actions(plan, obs: list) -> list:
-    if plan.entries is not None:
-        return [act for act, _ in plan.entries.values()]
-    return [o.animation_data.action for o in sorted(obs, key=lambda o: o.name)
-            if o.animation_data is not None and o.animation_data.action is not None]
-
-
 def _prop_dict(actions: list, prop: str) -> dict:
     out: dict = {}
     for act in actions:
@@ -397,10 +223,22 @@ def _animation(target: str, ticks: np.ndarray, m: np.ndarray, kinds: str | None,
 
 def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                   corrections: dict[object, np.ndarray]) -> None:
-    """Sample what plays, and every stashed action, into ``model.animation_sets``."""
-
-    keys = animated_keys(tree)
+    """Sample what plays, and every other planned action (action_sets.py), into
+    ``model.animation_sets``."""
+    exported = tree_owners(tree)
+    followed = _followed(tree)
+    candidates = {o.as_pointer(): o for o in exported}
+    for o in exported:  # animated objects that move exported ones through constraints (an IK target)
+        candidates.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
+    for sources in followed.values():  # and what moves them without being written
+        candidates.update((o.as_pointer(), o) for o, _ in sources)
+    choice = getattr(build.options, "animation_sets", "ACTIONS")
+    plans, left_out = plan_sets(list(candidates.values()), exported, choice)
+    planned = {ptr for plan in plans for ptr in (plan.entries or {})}
+    keys = animated_keys(tree, planned, followed)
     if not keys:
+        if left_out:
+            build.info(sets_line([], left_out, []))
         return
     context = build.context
     scene = context.scene
@@ -411,49 +249,69 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
 
     owners = {o.as_pointer(): o for o in map(owner, keys)}
     # What plays: the animated owners, and the animated objects that move the others through
-    # constraints (an IK target), which give the frame range.
-    playing = {p: o for p, o in owners.items() if _is_animated(o)}
+    # constraints (an IK target), which give the frame range; and the objects of planned sets.
+    playing = {p: o for p, o in owners.items() if is_animated(o)}
     for o in owners.values():
-        playing.update((d.as_pointer(), d) for d in constraint_drivers(o, _is_animated))
+        playing.update((d.as_pointer(), d) for d in constraint_drivers(o, is_animated))
+    for k in keys:
+        playing.update((o.as_pointer(), o) for o, _ in followed.get(k, ()) if is_animated(o))
     obs = list(playing.values())
-    by_ptr = {o.as_pointer(): o for o in obs}
+    by_ptr = {**{p: candidates[p] for p in planned}, **playing}
     fps = scene.render.fps / scene.render.fps_base
     names = NameTable("animation", build.warn, build.encoding, build.name_rule)
     before, sub = scene.frame_current, scene.frame_subframe
     dg = context.evaluated_depsgraph_get()
     file_tps: list[int | None] = []
     one_timeline = bool(getattr(build.options, "one_timeline", False))
+    mode = "FRAMES" if one_timeline else getattr(build.options, "time_base", "AUTO")
     next_start, between = None, []  # one timeline: where the next set starts; sets with keys between frames
+    ramps = 0  # constant steps that frame numbers can only write as a one-frame ramp
+    plans = in_file_order(plans, obs)
+    for plan in plans:  # valid set names are held, so that a name made safe takes none of them
+        names.reserve(_stored_set_name(plan_actions(plan, obs)) or plan.name)
+    keeper = PoseKeeper(list(by_ptr.values()), plans)
+    written: list[tuple] = []  # (plan, set name as written)
+    sheared: list[tuple[str, str, str]] = []  # (set, target, why) of the Animations with matrix keys
     try:
-        for plan in in_file_order(plan_sets(obs), obs):
-            set_keys = keys if plan.entries is None else [k for k in keys
-                                                          if owner(k).as_pointer() in plan.entries]
-            actions = _plan_actions(plan, obs)
-            with _Playing(by_ptr, plan.entries):
-                span = _set_range(plan, obs, scene)
-                wanted = key_frames(set_keys, owner, span, every_frame)
+        for plan in plans:
+            set_keys = keys if plan.entries is None else [
+                k for k in keys if owner(k).as_pointer() in plan.entries
+                or any(o.as_pointer() in plan.entries for o, _ in followed.get(k, ()))]
+            actions = plan_actions(plan, obs)
+            keeper.restore()
+            with Playing(by_ptr, plan.entries):
+                keeper.from_rest(by_ptr, plan.entries)
+                span = set_range(plan, obs, scene)
+                times = key_frames(set_keys, owner, span, every_frame, followed)
+                wanted = times.frames
+                if mode == "FRAMES":
+                    wanted = _whole_frames(wanted, span, plan.name, between)
                 if one_timeline:
-                    wanted = _on_one_timeline(wanted, span, plan.name, between)
+                    wanted = _keyed_at_ends(wanted)
                 set_keys = [k for k in set_keys if len(wanted[k])]
                 if not set_keys:
                     continue
                 sampled = np.unique(np.concatenate([wanted[k] for k in set_keys]))
+                offset = 0.0
+                if one_timeline:
+                    # Frame numbers, this set starting one frame after the previous one ends (the
+                    # first keeps its own frames, from 0 at the earliest).
+                    base = timebase.TimeBase(1.0, round(fps))
+                    offset = max(-sampled[0], 0.0) if next_start is None else next_start - sampled[0]
+                    next_start = sampled[-1] + offset + 1
+                else:
+                    base = timebase.export_time_base(actions, sampled, fps, mode)
+                    if mode == "FRAMES" and base.ticks_per_frame != 1.0:
+                        build.warn(f"Key Times is Frame Numbers, but the scene's {fps:g} fps is not a whole "
+                                   "number, which AnimTicksPerSecond cannot hold: key times are written in "
+                                   "ticks")
+                ramps += _add_step_partners(wanted, times.steps, set_keys, base.ticks_per_frame)
+                sampled = np.unique(np.concatenate([wanted[k] for k in set_keys]))
                 mats = sample_locals(build, scene, tree, dg, corrections, set_keys, owner, sampled)
-            offset = 0.0
-            if one_timeline:
-                # Frame numbers, this set starting one frame after the previous one ends (the
-                # first keeps its own frames, from 0 at the earliest).
-                base = timebase.TimeBase(1.0, round(fps))
-                offset = max(-sampled[0], 0.0) if next_start is None else next_start - sampled[0]
-                next_start = sampled[-1] + offset + 1
-            else:
-                mode = getattr(build.options, "time_base", "AUTO")
-                base = timebase.export_time_base(actions, sampled, fps, mode)
             file_tps.append(base.file_tps)
             kinds = _prop_dict(actions, contract.KEYS)
             options = _prop_dict(actions, contract.ANIMATION_OPTIONS)
-            stored = next((a[contract.SET] for a in actions if a.get(contract.SET)), None)
-            name = stored or plan.name
+            name = _stored_set_name(actions) or plan.name
             aset = AnimationSet(name=names.name_for(name, name))
             aset.extras, kept = build.custom.animation_objects(actions)
             for k in set_keys:
@@ -461,30 +319,120 @@ def gather_animation(build, model: Scene, tree, frames: dict[object, Frame],
                 ticks = np.round((wanted[k] + offset) * base.ticks_per_frame).astype(np.int64)
                 target = frames[k].name
                 looks = _kept_names(k, target, owner(k))
-                anim = _animation(target, ticks, mats[k][rows], _kept(kinds, looks), _kept(options, looks))
+                kept_kinds = _kept(kinds, looks)
+                matrix = kept_kinds in (str(KEY_MATRIX), str(KEY_MATRIX_DOC))
+                if not matrix and anim_math.has_shear(mats[k][rows]):
+                    # Only matrix keys hold a sheared local matrix: for this Animation only.
+                    kept_kinds = str(KEY_MATRIX)
+                    sheared.append((aset.name, target, _why_shear(k, owner)))
+                anim = _animation(target, ticks, mats[k][rows], kept_kinds, _kept(options, looks))
                 anim.extras = _kept(kept, looks) or []
                 aset.animations.append(anim)
             model.animation_sets.append(aset)
+            written.append((plan, aset.name))
     finally:
-        scene.frame_set(before, subframe=sub)  # the user's frame, as it was
+        keeper.restore()  # the user's pose (channels no action keys) and frame, as they were
+        scene.frame_set(before, subframe=sub)
     if model.animation_sets:
         # One AnimTicksPerSecond for the file: the first set's (sets of one file share it).
         model.ticks_per_second = file_tps[0]
+    why = "the sets on one timeline are" if one_timeline else "Key Times is Frame Numbers, so they are"
     if between:
         build.warn(f"{len(between)} animation set{'s' if len(between) > 1 else ''} with keys between "
-                   f"frames (e.g. '{between[0]}') sampled at every whole frame: the sets on one "
-                   "timeline are written in frame numbers")
+                   f"frames (e.g. '{between[0]}') sampled at every whole frame: {why} written in frame "
+                   "numbers")
+    if ramps:
+        build.warn(f"{ramps} constant-interpolation step{'s' if ramps > 1 else ''} play as a one-frame "
+                   f"ramp: {why} written in frame numbers, which have no time just before a frame")
+    build.info(sets_line([p for p, _ in written], left_out, [n for _, n in written]))
+    if sheared:
+        build.info(matrix_keys_line(sheared))
     if one_timeline and model.animation_sets:
         from .clips import clip_ranges, clips_line
 
-        build.warn(clips_line(clip_ranges(model), fps))
+        build.info(clips_line(clip_ranges(model), fps))
 
 
-def _on_one_timeline(wanted: dict, span: tuple[int, int], name: str, between: list) -> dict:
-    """The frames to write for one set on one timeline: whole frames only (a node with keys
-    between frames gets every whole frame of ``span``, and ``name`` goes to ``between``), and
-    every node of the set written, unmoved ones at the set's first and last frame: Irrlicht
-    holds a joint's keys from the other sets where this one has none."""
+def _stored_set_name(actions: list) -> str | None:
+    """The file's own set name the importer kept on the set's actions (``x_set``), if any."""
+    return next((a[contract.SET] for a in actions if a.get(contract.SET)), None)
+
+
+def _followed(tree) -> dict:
+    """{node: [(object, bone name or None)]} of what else moves each node's frame matrix
+    (key_times.key_frames): the parents and bones left out between an object and its frame
+    parent (FrameTree.movers), and the ancestors of a bone that does not inherit fully."""
+    out = {}
+    exported = set(tree.obs)
+    for key in tree.parent:
+        if is_bone(key):
+            arm_ob = tree.obs[key[1]]
+            bone = arm_ob.data.bones[key[2]]
+            if partial_inheritance(bone):
+                out[key] = [(arm_ob, b.name) for b in bone.parent_recursive]
+            continue
+        ob = tree.obs.get(key) if not isinstance(key, tuple) else None
+        if ob is not None and tree.skin and skinning_armatures(ob, exported):
+            continue  # a skinned mesh follows its bones; readers do not play its frame's motion
+        movers = tree.movers(key)
+        if movers:
+            out[key] = movers
+    return out
+
+
+def partial_inheritance(bone: bpy.types.Bone) -> bool:
+    """True when a bone's pose relative to its parent's depends on the parent's channels: it
+    does not inherit rotation, takes its location in the parent's space, or inherits scale
+    other than fully (Fix Shear differs from Full only below a bone that does not)."""
+    if bone.parent is None:
+        return False
+    if not bone.use_inherit_rotation or not bone.use_local_location:
+        return True
+    if bone.inherit_scale == "FIX_SHEAR":
+        return any(b.inherit_scale != "FULL" or not b.use_inherit_rotation for b in bone.parent_recursive)
+    return bone.inherit_scale != "FULL"
+
+
+def _why_shear(k, owner) -> str:
+    if is_bone(k):
+        bone = owner(k).data.bones[k[2]]
+        if bone.inherit_scale not in ("FULL", "FIX_SHEAR"):
+            return f"Inherit Scale {bone.inherit_scale.title()} under a non-uniformly scaled parent"
+        if not bone.use_inherit_rotation:
+            return "Inherit Rotation off under a non-uniformly scaled parent"
+    return "a non-uniformly scaled parent"
+
+
+def matrix_keys_line(sheared: list[tuple[str, str, str]]) -> str:
+    """The info line for the Animations written as matrix keys: (set, target, why) each."""
+    n = len(sheared)
+    names = ", ".join(f"'{t}' in '{s}'" for s, t, _ in sheared[:3]) + (", ..." if n > 3 else "")
+    whys = "; ".join(dict.fromkeys(w for _, _, w in sheared))
+    return (f"matrix keys written for {n} animation{'s' if n > 1 else ''} ({names}): the local matrix has "
+            f"shear ({whys}), which rotation, scale and position keys cannot hold; readers that split "
+            "matrix keys into those (D3DX, Irrlicht, Assimp and this add-on's importer) lose the shear")
+
+
+def _add_step_partners(wanted: dict, steps: dict, set_keys: list, ticks_per_frame: float) -> int:
+    """Add to ``wanted`` a key one tick before every constant step of the set's nodes; the
+    number of steps that ramp instead: in frame numbers there is no tick between two frames,
+    so the key goes on the frame before (the value held up to it, then a one-frame ramp)."""
+    missed = 0
+    for k in set_keys:
+        at = steps.get(k)
+        if at is None or not len(at):
+            continue
+        if ticks_per_frame < 2:
+            missed += len(at)
+            wanted[k] = np.union1d(wanted[k], np.round(at) - 1.0)
+            continue
+        wanted[k] = np.union1d(wanted[k], step_partners(at, ticks_per_frame))
+    return missed
+
+
+def _whole_frames(wanted: dict, span: tuple[int, int], name: str, between: list) -> dict:
+    """The frames to write for one set in frame numbers: whole frames only (a node with keys
+    between frames gets every whole frame of ``span``, and ``name`` goes to ``between``)."""
     every = np.arange(span[0], span[1] + 1, dtype=np.float64)
     out = {}
     for k, frames in wanted.items():
@@ -493,8 +441,14 @@ def _on_one_timeline(wanted: dict, span: tuple[int, int], name: str, between: li
             if name not in between:
                 between.append(name)
         out[k] = np.round(frames)
-    moved = [f for f in out.values() if len(f)]
+    return out
+
+
+def _keyed_at_ends(wanted: dict) -> dict:
+    """Every node of a set on one timeline written, unmoved ones at the set's first and last
+    frame: Irrlicht holds a joint's keys from the other sets where this one has none."""
+    moved = [f for f in wanted.values() if len(f)]
     if not moved:
-        return out
+        return wanted
     ends = np.unique([min(f[0] for f in moved), max(f[-1] for f in moved)])
-    return {k: (f if len(f) else ends) for k, f in out.items()}
+    return {k: (f if len(f) else ends) for k, f in wanted.items()}

@@ -35,7 +35,7 @@ from ..xfile_core.model import (
     VertexElement,
 )
 
-# D3DDECLTYPE_FLOAT2, D3DDECLUSAGE_TEXCOORD (FORMAT.md §6).
+# D3DDECLTYPE_FLOAT2, D3DDECLUSAGE_TEXCOORD (docs/format.md#decldata-and-fvfdata).
 _DECL_FLOAT2 = 1
 _DECL_FLOAT_N = {1: 0, 2: 1, 3: 2, 4: 3}  # D3DDECLTYPE_FLOAT1..FLOAT4
 _USAGE_TEXCOORD = 5

@@ -34,6 +34,11 @@ class ExportOptions:
     export_skin: bool = True
     max_bone_weights: int = 0  # > 0: each vertex keeps its strongest N bone weights (GPU skinning)
     export_animation: bool = True
+    # Which actions become AnimationSets (exporter/action_sets.py): "ACTIONS" (what plays now, the
+    # actions in NLA tracks, and every other action of an exported object, such as those kept by a
+    # fake user: what a character file needs), "NLA" (what plays now and the NLA tracks' actions)
+    # or "ACTIVE" (what plays now).
+    animation_sets: str = "ACTIONS"
     # Write every whole frame instead of the keys that exist (rigs moved by constraints, IK, drivers).
     sample_every_frame: bool = False
     # Key times: "AUTO" (an imported action's own time base, else 4800 ticks per second) or
@@ -46,8 +51,9 @@ class ExportOptions:
     one_timeline: bool = False
     # Objects sharing a mesh: write it once and reference it ({Name}, as the format's docs show),
     # or write a copy per frame (the default). Every independent reader tried fails or loses
-    # objects on the references: Assimp (FORMAT.md §7.6: 5.2.5 rejects the file or drops the next
-    # sibling frame), Wine's D3DX hierarchy loader and Irrlicht; it stays for tools known to read them.
+    # objects on the references: Assimp (5.2.5 rejects the file or drops the next sibling frame),
+    # Wine's D3DX hierarchy loader and Irrlicht; it stays for tools known to read them
+    # (docs/format.md#mesh-references-in-frames).
     instance_meshes: bool = False
     format: str = "txt"  # "txt", "bin", "tzip" or "bzip"
     float_size: int = 32  # 32 or 64

@@ -32,11 +32,12 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
+from ..blender import compat
 from ..common import axes
 from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
-from . import armature
+from . import armature, uv_mapping
 from . import mesh as mesh_mod
 from .custom_data import CustomData, export_encoding, unused_materials
 from .hierarchy import GEOMETRY_TYPES, TRANSFORM_TYPES, FramePoser, FrameTree, is_bone, twin_corrections
@@ -66,6 +67,7 @@ class SceneBuild:
     x_dir: str
     warn: Callable[[str], None]
     progress: Callable[[int], None] = lambda i: None
+    info: Callable[[str], None] = lambda line: None  # what the export chose (ExportResult.infos)
     conv_inv: np.ndarray = field(init=False)
     points: np.ndarray = field(init=False)
     flip: bool = field(init=False)
@@ -108,7 +110,8 @@ class SceneBuild:
             total = sum(c for _, c in cases)
             one = len(cases) == 1
             self.warn(_NOTES[kind].format(n=len(cases), total=total, s="" if one else "s",
-                                          es="" if one else "es", example=cases[0][0]))
+                                          es="" if one else "es", it="it" if one else "them",
+                                          its="its" if one else "their", example=cases[0][0]))
         self.notes.clear()
 
     def file_matrix(self, local: np.ndarray) -> np.ndarray:
@@ -127,6 +130,11 @@ _NOTES = {
                "other colour attributes keep them) in {n} mesh{es}, e.g. '{example}'",
     "loose": "{total} loose edges (in no face) are not written, .x meshes hold only faces: "
              "{n} mesh{es}, e.g. '{example}'",
+    "grease_pencil": "{n} Grease Pencil object{s} not written (.x holds meshes, not strokes; convert "
+                     "them to meshes to export them), e.g. '{example}'",
+    "grease_pencil_frame": "{n} Grease Pencil object{s} written as an empty frame for the objects parented "
+                           "to {it}, {its} strokes not (.x holds meshes; convert them to meshes to export "
+                           "them), e.g. '{example}'",
 }
 
 
@@ -190,12 +198,22 @@ def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
         if ob.mode == "EDIT":
             ob.update_from_editmode()  # the evaluated depsgraph and ob.data both need the edit
     dg = build.context.evaluated_depsgraph_get()
+    kept = {o.as_pointer() for o in _exported_set(objects)}
+    for ob in objects:
+        if compat.is_grease_pencil(ob):  # strokes have no faces: say so, never drop them quietly
+            build.note("grease_pencil_frame" if ob.as_pointer() in kept else "grease_pencil", ob.name)
     build.realizer.prepare(build.context, dg, objects, build.options.apply_modifiers, build.warn)
     try:
         scene, tree, frames, corrections = _build_tree(build, objects, dg)
     finally:
         build.realizer.clear()
     build.flush_notes()
+    baked = build.materials.baked
+    if baked:
+        n = len(baked)
+        build.info(f"the Mapping node of {n} material{'s' if n > 1 else ''} ("
+                   + ", ".join(f"'{b}'" for b in baked[:3]) + (", ..." if n > 3 else "")
+                   + ") is baked into the written UVs")
     if build.options.export_materials:
         # The file's top-level materials no mesh used are written at the top level again.
         for mat in unused_materials(build.context):
@@ -212,6 +230,7 @@ def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
 def _build_tree(build: SceneBuild, objects: list[bpy.types.Object], dg) -> tuple:
     """(model Scene, FrameTree, frames by node, twin corrections) of the current state."""
     tree = FrameTree(_exported_set(objects), build.options.export_skin, build.options.deform_bones_only)
+    _reserve_names(build, tree)
     corrections = twin_corrections(tree, dg)
     poser = FramePoser(tree, dg, corrections)
     scene = Scene()
@@ -280,6 +299,29 @@ def _build_tree(build: SceneBuild, objects: list[bpy.types.Object], dg) -> tuple
     return scene, tree, frames, corrections
 
 
+def _reserve_names(build: SceneBuild, tree: FrameTree) -> None:
+    """Hold every valid name of the export's frames, meshes and materials before any is given,
+    so that a name made safe never takes another datablock's (names.NameTable)."""
+    for key in tree.parent:
+        if is_bone(key):
+            build.frame_names.reserve(key[2])
+        elif not isinstance(key, tuple):
+            build.frame_names.reserve(full_name(tree.obs[key]))
+    obs = list(tree.obs.values()) + [ob for _, ob in tree.instances.values()]
+    for ob in obs:
+        if ob.type not in GEOMETRY_TYPES:
+            continue
+        if ob.data is not None:
+            build.mesh_names.reserve(full_name(ob.data))
+        if build.options.export_materials:
+            for mat in _slot_materials(ob):
+                if mat is not None:
+                    build.materials.names.reserve(full_name(mat))
+    if build.options.export_materials:
+        for mat in unused_materials(build.context):
+            build.materials.names.reserve(full_name(mat))
+
+
 def _slot_materials(ob: bpy.types.Object) -> tuple:
     return tuple(slot.material for slot in ob.material_slots)
 
@@ -312,7 +354,8 @@ def gather_object_mesh(build: SceneBuild, ob: bpy.types.Object, ob_eval: bpy.typ
         shared = build.shared[key]
         if shared is None or opts.instance_meshes:
             if shared is not None:
-                # D3DX and our importer read {Name} references; Assimp (FORMAT.md §7.6) cannot.
+                # D3DX and our importer read {Name} references; Assimp cannot
+                # (docs/format.md#mesh-references-in-frames).
                 build.warn("meshes shown by several objects are written once and referenced; "
                            "Assimp-based tools cannot read that: turn off Instance Meshes for them")
             return shared
@@ -373,6 +416,8 @@ def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slot
         return None
     arrays = mesh_mod.read_arrays(me, opts.triangulate, opts.export_normals, opts.export_uvs,
                                   opts.export_colors)
+    if slots and arrays.uv_layers:
+        _bake_uv_mappings(build, me, arrays, slots)
     if arrays.repaired_normals:
         build.warn(f"mesh '{me.name}': Blender gave {arrays.repaired_normals} normals that are not "
                    "finite numbers; the faces' normals are written for them")
@@ -399,3 +444,22 @@ def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slot
     build.stats.faces += len(mesh.faces)
     return mesh
 
+
+def _bake_uv_mappings(build: SceneBuild, me: bpy.types.Mesh, arrays, slots: tuple) -> None:
+    """The slots' Mapping nodes (uv_mapping.py) baked into the UV map written as
+    MeshTextureCoords, for the corners of each slot's faces."""
+    transforms = {k: t for k, t in ((k, build.materials.uv_transform(m)) for k, m in enumerate(slots))
+                  if t is not None}
+    main = mesh_mod.main_uv_set([name for name, _ in arrays.uv_layers])
+    if not transforms or main is None:
+        return
+    sizes = np.empty(len(me.polygons), dtype=np.int32)
+    me.polygons.foreach_get("loop_total", sizes)
+    per_face = (np.zeros(len(sizes), dtype=np.int64) if arrays.material_index is None
+                else np.clip(arrays.material_index.astype(np.int64), 0, len(slots) - 1))
+    name, uv = arrays.uv_layers[main]
+    baked, leaves = uv_mapping.bake(uv, dict(arrays.uv_layers), np.repeat(per_face, sizes), transforms)
+    arrays.uv_layers[main] = (name, baked)
+    if leaves:
+        build.warn(f"mesh '{me.name}': the baked Mapping takes UVs outside 0..1 on an image set to Clip or "
+                   "Extend; engines repeat the texture there (Direct3D's default wrap)")

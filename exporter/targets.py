@@ -3,7 +3,7 @@
 
 A target only sets options; the user still sees and can change each of them afterwards. Every
 target sets every option in :data:`CONTROLLED`, so switching targets never keeps a value the
-previous one chose. The README's "Export targets" table gives each fact and its source.
+previous one chose. The table of docs/targets.md gives each fact and its source.
 """
 
 from __future__ import annotations

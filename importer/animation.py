@@ -8,7 +8,7 @@
   times: scale and position linearly, rotation by slerp (as D3DX and Irrlicht play them),
   components without keys taken from the frame's FrameTransformMatrix. Matrix keys
   (types 3 and 4) become scale/rotation/position keys first, as in D3DX. Local = S · R · T
-  with R the Hamilton matrix of the stored (w, x, y, z) (FORMAT.md §6).
+  with R the Hamilton matrix of the stored (w, x, y, z) (docs/format.md#rotation-keys).
 - A bone's basis is ``left · cv(Local) · right`` (factors from the armature pass); an
   object's is ``X · cv(Local)`` with ``X`` its import basis times ``cv(Local_rest)⁻¹``.
   Bases are split into location, quaternion (sign-continuous) and scale F-curves with
@@ -363,7 +363,7 @@ def densified_channels(basis_at, times: np.ndarray, size: float, tol: float, arc
 
 # --- Blender ---------------------------------------------------------------------------------
 
-# Bone motion between keys is kept within this fraction of the model's size (issue 8 asks
+# Bone motion between keys is kept within this fraction of the model's size (the goal is
 # 1e-3; a fifth of it leaves room for errors adding up along a chain of bones).
 MOTION_TOLERANCE = 2e-4
 
@@ -482,7 +482,7 @@ def _set_scene_rate(build: ImportBuild, base: timebase.KeyTimeUnit) -> tuple[flo
     step, how = grid
     rate = timebase.playable_rate(tps / step)
     render.fps, render.fps_base = timebase.scene_rate(rate)
-    return rate / tps, f"scene set to {rate:g} fps so that {how} on a {step:g}-tick grid land on whole frames"
+    return rate / tps, f"scene set to {rate:g} fps: {how}"
 
 
 def build_actions(build: ImportBuild) -> list[bpy.types.Action]:

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Armatures, vertex groups and the Armature modifier for skinned meshes (issue 4).
+"""Armatures, vertex groups and the Armature modifier for skinned meshes.
 
 The math, in Blender's column-vector world space (``cv`` = ``ImportBuild.blender_matrix``,
 batched in ``ImportBuild.blender_matrix``):

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The meshes pass: one Blender mesh datablock per distinct model Mesh.
 
-Bulk data goes straight into attribute arrays (blender-notes §4): ``position`` and
+Bulk data goes straight into attribute arrays (docs/development.md#meshes-in-bulk): ``position`` and
 ``.corner_vert`` instead of ``vertices.co``/``loops.vertex_index``, the ``material_index``
 attribute instead of ``polygons.material_index``, UV maps as FLOAT2 corner attributes,
 the file's normals as flat faces and sharp edges where Blender computes the same

@@ -18,11 +18,11 @@ class ImportOptions:
     empties_for_frames: bool = True  # frames without meshes become empties
     # Folders to look for textures in besides the model's (';'-separated); see importer/textures.py.
     texture_folders: str = ""
-    # Skeletons and animation (issue 4)
+    # Skeletons and animation
     import_skin: bool = True
     bone_axes: str = "CHILD"  # "CHILD": tails point at a single child; "FILE": keep the file's bone axes
     import_animation: bool = True
-    # Time base of key times (issue 8): "AUTO" (AnimTicksPerSecond, else frame numbers when
+    # Time base of key times: "AUTO" (AnimTicksPerSecond, else frame numbers when
     # keys step by 1, else 4800 ticks/s), "TICKS" (``ticks_per_second``) or "FRAMES".
     time_base: str = "AUTO"
     ticks_per_second: float = 0.0  # with "TICKS"; > 0 with "AUTO" also means "TICKS" (older callers)

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Decide which frames become bones, and of which armature (bpy-free).
 
-Rules (issue 4):
+Rules:
 - Frames named by any mesh's SkinWeights are bones. So are their ancestors up to the
   first common frame of the skeleton, and every frame on those paths, and the animated
   frames above that root below a frame that holds one of its skinned meshes. Other frames

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Extra per-vertex texture coordinates from DeclData and FVFData (FORMAT.md §6), numpy only.
+"""Extra per-vertex texture coordinates from DeclData and FVFData, numpy only
+(docs/format.md#decldata-and-fvfdata).
 
 Both store float bits in DWORDs: the values are reinterpreted with ``.view(np.float32)``,
 never converted numerically (that is Assimp's bug). Two-component sets become UV layers
@@ -16,7 +17,7 @@ import numpy as np
 
 from ..xfile_core.model import Mesh
 
-# D3DDECLTYPE -> size in DWORDs (FORMAT.md §6); index = enum value 0..16.
+# D3DDECLTYPE -> size in DWORDs (docs/format.md#decldata-and-fvfdata); index = enum value 0..16.
 DECL_TYPE_DWORDS = (1, 2, 3, 4, 1, 1, 1, 2, 1, 1, 2, 1, 2, 1, 1, 1, 2)
 DECL_FLOAT1, DECL_FLOAT2, DECL_FLOAT3, DECL_FLOAT4 = 0, 1, 2, 3
 DECL_FLOAT16_2, DECL_FLOAT16_4 = 15, 16

@@ -6,7 +6,7 @@ hexagonal badge (an n-gon), three materials (one textured), a skeleton of five b
 smooth weights at the neck, and two AnimationSets ("Wave" and "Bob").
 
 Pure Python on purpose (no bpy, no codec), so the sample does not depend on the
-code it is meant to exercise. The text follows FORMAT.md §2.4: every value is
+code it is meant to exercise. The text follows docs/format.md#text-separators: every value is
 followed by ``;`` or ``,``, array elements are separated by ``,`` and a struct
 element gets the extra ``;`` that real exporters write.
 

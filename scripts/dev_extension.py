@@ -7,7 +7,7 @@ The checkout folder may have any name, so a temporary folder gets a symlink
 repository with module ``dev``; the add-on is then ``bl_ext.dev.io_scene_x``.
 
 Call :func:`isolate_user_resources` before the first ``import bpy``: it keeps
-module-mode Blender away from the user's preferences (blender-notes §0).
+module-mode Blender away from the user's preferences (docs/development.md#module-mode).
 """
 
 from __future__ import annotations

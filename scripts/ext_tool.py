@@ -5,7 +5,7 @@
     python scripts/ext_tool.py build --source-dir . --output-dir build
 
 Neither bpy 4.2 nor 5.0 has a build/validate operator; the tool is the script
-``bl_pkg/cli/blender_ext.py`` that ships with them (blender-notes §1).
+``bl_pkg/cli/blender_ext.py`` that ships with them (docs/development.md#extensions-and-their-tool).
 """
 
 from __future__ import annotations

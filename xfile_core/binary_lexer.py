@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Binary `.x` lexer (FORMAT.md §3): WORD token codes to the shared token stream."""
+"""Binary `.x` lexer (docs/format.md#binary-tokens): WORD token codes to the shared token stream."""
 
 from __future__ import annotations
 

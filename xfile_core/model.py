@@ -102,7 +102,8 @@ class VertexColors:
 
 @dataclass
 class MaterialList:
-    """MeshMaterialList. ``face_indexes`` may be shorter than the face count (see FORMAT.md §6)."""
+    """MeshMaterialList. ``face_indexes`` may be shorter than the face count
+    (docs/format.md#material-lists)."""
 
     n_materials: int = 0
     face_indexes: np.ndarray = field(default_factory=_i64)
@@ -217,7 +218,7 @@ class Frame:
             stack.extend((c, frame) for c in reversed(frame.children))
 
 
-# AnimationKey types (FORMAT.md §6). 3 is the documented matrix type, 4 the one files use.
+# AnimationKey types (docs/format.md#animation-keys). 3 is the documented matrix type, 4 the one files use.
 KEY_ROTATION, KEY_SCALE, KEY_POSITION, KEY_MATRIX_DOC, KEY_MATRIX = 0, 1, 2, 3, 4
 
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""MSZIP, the compression of `tzip`/`bzip` files (FORMAT.md §4).
+"""MSZIP, the compression of `tzip`/`bzip` files (docs/format.md#mszip).
 
 After the 16-byte header: a DWORD with the decompressed size *including* the
 header, then blocks of ``WORD uncompressed, WORD compressed, 'CK', deflate``.

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Tokens to the generic tree, driven by the template registry.
 
-Numbers are drawn from a flat stream (FORMAT.md §3: list boundaries carry no
+Numbers are drawn from a flat stream (docs/format.md#binary-number-lists: list boundaries carry no
 meaning): all consecutive NUMBERS tokens are merged into one numpy buffer, and
 members take slices of it. Arrays of numeric structs are cut out of that buffer
 in one step when their elements have one size, and scanned once otherwise.

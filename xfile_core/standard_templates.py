@@ -10,7 +10,7 @@ from .templates import TemplateRegistry
 _A = "-62DA-11CF-AB39-0020AF71E433"
 _B = "-11CF-8F52-0040333594A3"
 
-# The standard set, FORMAT.md §5, as `.x` text parsed once by the text reader.
+# The standard set, docs/format.md#standard-templates, as `.x` text parsed once by the text reader.
 STANDARD_TEMPLATES_TEXT = f"""
 template Header {{ <3D82AB43{_A}> WORD major; WORD minor; DWORD flags; }}
 template Vector {{ <3D82AB5E{_A}> FLOAT x; FLOAT y; FLOAT z; }}

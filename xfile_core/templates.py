@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-# Primitive type keywords (FORMAT.md §2.1), upper-cased. BYTE, ULONGLONG are in the docs' reserved list.
+# Primitive type keywords (docs/format.md#text-tokens), upper-cased. BYTE, ULONGLONG are in the
+# docs' reserved list.
 INT_TYPES = frozenset({"WORD", "DWORD", "CHAR", "UCHAR", "SWORD", "SDWORD", "BYTE", "ULONGLONG"})
 FLOAT_TYPES = frozenset({"FLOAT", "DOUBLE"})
 STRING_TYPES = frozenset({"STRING", "CSTRING", "UNICODE", "LPSTR"})

@@ -23,7 +23,7 @@ from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, shift_jis_pairs
 from .text_numbers import SEPARATORS_TO_SPACE, integer_tail, run_arrays, spaced_values
 
 # Space (NUL included: some writers pad with it) and comments to the end of the line, `//` or
-# `#`, which FORMAT.md allows anywhere between tokens. Possessive: see the module docstring.
+# `#`, which the format allows anywhere between tokens. Possessive: see the module docstring.
 _SKIP = rb"(?:[ \t\r\n\x00]++|//[^\r\n]*+|#[^\r\n]*+)*+"
 _GUID_BODY = rb"([0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12})"
 _GUID = re.compile(rb"<\s*+" + _GUID_BODY + rb"\s*+>")

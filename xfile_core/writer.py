@@ -1,11 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The generic tree to bytes, in every encoding, and atomic file writing.
 
-Text follows the canonical separator grammar (FORMAT.md §2.4): every value ends
+Text follows the canonical separator grammar (docs/format.md#text-separators): every value ends
 with ';', array elements are separated by ',', and a struct's own ';' stacks
 on its last member's. Bulk arrays are formatted with one ``%`` operation over a
 format string built per element shape, never value by value in Python.
-Binary merges consecutive numbers into integer and float lists (FORMAT.md §3).
+Binary merges consecutive numbers into integer and float lists (docs/format.md#binary-number-lists).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""AnimationSets as actions: key types, times, options, several sets (issue 4)."""
+"""AnimationSets as actions: key types, times, options, several sets."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ C4[:3, :3] = CONV
 
 
 def ham(w, x, y, z):
-    """The file's row-vector rotation for a stored (w, x, y, z) key (FORMAT.md §6)."""
+    """The file's row-vector rotation for a stored (w, x, y, z) key (docs/format.md#rotation-keys)."""
     n = np.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Time base, frame rate and interpolation of imported animation (issue 8)."""
+"""Time base, frame rate and interpolation of imported animation."""
 
 from __future__ import annotations
 
@@ -120,7 +120,8 @@ def test_off_grid_keys_keep_fractional_frames(importer, clean_scene):
     result = importer.import_scene(bpy.context, one_frame_scene(keys), importer.ImportOptions())
     assert scene_fps() == 30  # the most common step, 160 ticks
     assert key_frames(bpy.data.objects["Door"]) == pytest.approx([0, 1, 2, 3, 490 / 160])
-    assert any("4 of 5 key times on a 160-tick grid" in i for i in result.infos)
+    assert any("30 fps: 4 of 5 key times are on its 160-tick grid of whole frames; 1 keeps a fractional "
+               "frame" in i for i in result.infos)
 
 
 def test_frame_rate_option_off_keeps_the_scene_rate(importer, clean_scene):
@@ -165,7 +166,8 @@ def test_x_convert_animation_flags(addon, clean_scene, corpus_dir, tmp_path, cap
     arguments = importlib.import_module(addon.__name__ + ".cli.arguments")
     args = arguments.build_parser().parse_args(["a.x", "--time-base", "frames", "--sample-every-frame"])
     assert arguments.animation_options(args) == ({"time_base": "FRAMES", "ticks_per_second": 0.0,
-                                            "set_frame_rate": True}, {"sample_every_frame": True})
+                                            "set_frame_rate": True},
+                                           {"sample_every_frame": True, "animation_sets": "ACTIONS"})
     src = find(corpus_dir, "kid.x")  # key times 0..79, frame numbers
     out = tmp_path / "kid.blend"
     assert addon.cli.main([str(src), "-o", str(out), "--time-base", "ticks", "--ticks-per-second", "12",

@@ -114,8 +114,9 @@ def test_assimp_reads_a_triangulated_export(addon, clean_scene, xdir):
 
 
 def test_assimp_reads_instances_written_as_copies(addon, clean_scene, xdir):
-    # Assimp cannot read {Name} mesh references inside a Frame (FORMAT.md §7.6: it skips the
-    # reference and swallows the next sibling), so Assimp pipelines export with copies.
+    # Assimp cannot read {Name} mesh references inside a Frame (it skips the reference and
+    # swallows the next sibling: docs/format.md#mesh-references-in-frames), so Assimp pipelines
+    # export with copies.
     a = cube_object("A", data_name="Shared")
     for i, x in enumerate((3.0, 6.0)):
         link(bpy.data.objects.new(f"Copy{i}", a.data)).location = (x, 0.0, 0.0)

@@ -124,7 +124,7 @@ def test_instance_meshes_off_writes_copies_that_assimp_loads(addon, clean_scene,
     refs, copies = xdir / "refs.x", xdir / "copies.x"
     assert any("turn off Instance Meshes" in w for w in export(addon, refs, instance_meshes=True).warnings)
     # Why the option exists: Assimp cannot read a {Name} mesh reference inside a Frame
-    # (FORMAT.md §7.6), and 5.2.5 rejects this file outright.
+    # (docs/format.md#mesh-references-in-frames), and 5.2.5 rejects this file outright.
     out = subprocess.run(["assimp", "info", str(refs), "-r"], capture_output=True, text=True, timeout=120)
     assert out.returncode != 0
     result = export(addon, copies)  # the default

@@ -89,6 +89,23 @@ def test_an_unexpected_error_is_one_line_not_a_traceback(addon, clean_scene, xdi
         bpy.ops.import_scene.directx_x(filepath=str(path))
 
 
+def test_running_out_of_memory_is_said_as_such(addon, clean_scene, xdir, monkeypatch, capfd):
+    """Not a bug of ours and not the file's fault: the panel and x_convert say what it is."""
+    import pytest
+    from test_import_support import importer, write_x
+
+    def starved(context, filepath, options, progress=None):
+        raise MemoryError
+
+    monkeypatch.setattr(importer(addon), "import_file", starved)
+    path = write_x(xdir, f"Mesh {{ {TRI} }}")
+    with pytest.raises(RuntimeError, match=r"not enough memory for this file \(close other programs"):
+        bpy.ops.import_scene.directx_x(filepath=str(path))
+    capfd.readouterr()
+    assert addon.cli.main(["--to", ".obj", "--out-dir", str(xdir / "out"), str(path)]) == 1
+    assert f"FAILED {path}: not enough memory for this file" in capfd.readouterr().err
+
+
 def test_progress_runs_from_zero_to_one(addon, clean_scene, xdir):
     from test_import_support import write_x
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Armatures, vertex groups and the Armature modifier from hand-built scenes (issue 4)."""
+"""Armatures, vertex groups and the Armature modifier from hand-built scenes."""
 
 from __future__ import annotations
 

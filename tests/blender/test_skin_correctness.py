@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The correctness test that cannot be fooled (issue 4).
+"""The correctness test that cannot be fooled.
 
 For every skinned or animated corpus file, a numpy reference written here, straight from
 the codec's model and independent of the importer, gives each frame's world matrix and each

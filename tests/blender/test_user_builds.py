@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Scenes built the way artists build them: exported, read back, compared (issue 12, points 1-6).
+"""Scenes built the way artists build them: exported, read back, compared.
 
 Each test makes the case in Blender, exports it, reads the file back with our reader and
 importer, and checks that what comes back is exact, or that the user was told in one line.
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import bpy
 import numpy as np
+import pytest
 from test_export_common import cube_object, deformed_world, export, link, mod, principled
 
 
@@ -452,3 +453,74 @@ def test_custom_normals_stay_custom(addon, clean_scene, xdir):
     cn, _ = _corner_normals(got)
     np.testing.assert_allclose(np.unique(np.round(cn, 2), axis=0), np.unique(np.round(want, 2), axis=0),
                                atol=0.02)
+
+
+def grease_pencil(name: str) -> bpy.types.Object:
+    """A Grease Pencil object with one 4-point stroke: GPv2 in 4.2, GPv3 from 4.3 (5.x: the only one)."""
+    if bpy.app.version >= (4, 3, 0):
+        pencils = bpy.data.grease_pencils if bpy.app.version >= (5, 0, 0) else bpy.data.grease_pencils_v3
+        data = pencils.new(name)
+        drawing = data.layers.new("Lines").frames.new(1).drawing
+        drawing.add_strokes([4])
+        drawing.attributes["position"].data.foreach_set("vector", [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0])
+    else:
+        data = bpy.data.grease_pencils.new(name)
+        stroke = data.layers.new("Lines").frames.new(1).strokes.new()
+        stroke.points.add(4)
+        for p, co in zip(stroke.points, ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)), strict=True):
+            p.co = co
+    return link(bpy.data.objects.new(name, data))
+
+
+def test_grease_pencil_objects_are_named_not_dropped(addon, clean_scene, xdir):
+    cube_object("Box")
+    assert grease_pencil("Sketch").type in ("GPENCIL", "GREASEPENCIL")
+    holder = grease_pencil("Holder")
+    child = cube_object("Child", 0.2)
+    child.parent = holder
+    result = export(addon, xdir / "gp.x")
+    model = mod(addon, "xfile_core").read_file(str(xdir / "gp.x"))
+    assert sorted(f.name for f, _ in model.all_frames()) == ["Box", "Child", "Holder"]
+    lines = [w for w in result.warnings if "Grease Pencil" in w]
+    assert lines == [
+        "1 Grease Pencil object not written (.x holds meshes, not strokes; convert them to meshes to export "
+        "them), e.g. 'Sketch'",
+        "1 Grease Pencil object written as an empty frame for the objects parented to it, its strokes not "
+        "(.x holds meshes; convert them to meshes to export them), e.g. 'Holder'"]
+    # Object Types without Other: not chosen, so nothing to say.
+    result = export(addon, xdir / "gp2.x", object_types={"MESH"})
+    assert not any("Grease Pencil" in w for w in result.warnings)
+    bpy.data.objects.remove(bpy.data.objects["Sketch"])
+    bpy.data.objects.remove(holder)
+    assert not any("Grease Pencil" in w for w in export(addon, xdir / "gp3.x").warnings)
+
+
+@pytest.mark.parametrize(("target", "odd"), [("D3DX", "Box.001"), ("IRRLICHT", "Box 001")])
+def test_a_name_made_safe_never_takes_another_datablocks(addon, clean_scene, xdir, target, odd):
+    """D3DX text changes '.', every target a space: the safe name of 'Box.001' is 'Box_001',
+    which the real Box_001 holds. The valid names keep theirs; only the invalid ones change,
+    to names nobody holds (objects, meshes and materials alike)."""
+    from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
+
+    for k, name in enumerate((odd, "Box_001", "Box")):
+        ob = cube_object(name, 0.5 + 0.25 * k)
+        mat = bpy.data.materials.new(name.replace("Box", "Mat"))
+        if mat.node_tree is None:
+            mat.use_nodes = True
+        PrincipledBSDFWrapper(mat, is_readonly=False).base_color = (0.2 * k, 0.5, 0.5)
+        ob.data.materials.append(mat)
+    path = xdir / "names.x"
+    options = mod(addon, "exporter.targets").options_for(target, global_scale=1.0)
+    result = mod(addon, "exporter").export_file(bpy.context, str(path), options)
+    model = mod(addon, "xfile_core").read_file(str(path))
+    size = {f.name: round(float(np.ptp(np.asarray(f.meshes[0].positions)[:, 0])), 3) for f in model.frames}
+    assert size == {"Box": 1.0, "Box_001": 0.75, "Box_001_1": 0.5}
+    mats = {m.name: round(float(m.face_color[0]), 2)
+            for me in model.all_meshes() for m in me.material_list.materials}
+    assert mats == {"Mat": 0.4, "Mat_001": 0.2, "Mat_001_1": 0.0}
+    assert sorted((kind, name, out) for kind, name, out, _ in result.renamed) == [
+        ("material", odd.replace("Box", "Mat"), "Mat_001_1"), ("mesh", odd, "Box_001_1"),
+        ("object", odd, "Box_001_1")]
+    _reimport(addon, path)
+    again = mod(addon, "exporter").export_file(bpy.context, str(xdir / "again.x"), options)
+    assert again.renamed == []

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Binary tokens and MSZIP exactly as FORMAT.md §3 and §4 describe them."""
+"""Binary tokens and MSZIP exactly as docs/format.md describes them."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 from xfile_core import FaceList, Mesh, Scene, XFileError, read_bytes, write_bytes
 from xfile_core.mszip import BLOCK_SIZE, compress, decompress
 
-# FORMAT.md §3's worked example: a triangle in 117 bytes, loaded by assimp.
+# The worked example of docs/format.md#binary-example: a triangle in 117 bytes, loaded by assimp.
 TRIANGLE = bytes.fromhex(
     "786f66203033303362696e20303033320100040000004d6573680100030000007472 69".replace(" ", "")
     + "0a00"

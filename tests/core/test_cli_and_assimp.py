@@ -79,9 +79,10 @@ def test_assimp_reads_what_we_write(tmp_path, fmt, size):
     path = tmp_path / f"rich_{fmt}{size}.x"
     scene = rich_scene()
     mesh = scene.frames[0].meshes[0]
-    # Assimp refuses MeshVertexColors that do not list every vertex (valid .x, but see FORMAT.md §6).
+    # Assimp refuses MeshVertexColors that do not list every vertex (valid .x: docs/format.md#meshes).
     mesh.vertex_colors = VertexColors(np.arange(5), np.tile([0.5, 0.25, 1.0, 1.0], (5, 1)))
-    # Assimp cannot read a {Name} mesh reference inside a Frame (FORMAT.md §7.6): no instancing here.
+    # Assimp cannot read a {Name} mesh reference inside a Frame: no instancing here
+    # (docs/format.md#mesh-references-in-frames).
     scene.frames[0].children.pop()
     write_file(path, scene, fmt, size)
     counts = assimp_counts(path)
