@@ -34,7 +34,7 @@ def main(argv: list[str]) -> int:
         return cli_workers.worker_main(args.verbose)
     usage = usage_error(args)
     if not usage and args.asset_library:
-        from .library_run import register_refusal
+        from .library.finish import register_refusal
 
         usage = register_refusal(args)
     if usage:
@@ -48,7 +48,7 @@ def main(argv: list[str]) -> int:
     # written beside an output; the margin covers the file system's coarser clock.
     since = time.time_ns() - 50_000_000
     if args.asset_library:
-        from .library_plan import plan_library
+        from .library.plan import plan_library
 
         items = plan_library(args)
     else:
@@ -110,7 +110,7 @@ def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]
     print(f"{converted} of {total} converted" + (f" ({tail})" if tail else ""))
     errors, extra = [], None
     if args.asset_library:
-        from .library_run import finish, report_extra
+        from .library.finish import finish, report_extra
 
         lines, errors = finish(args, records)
         for line in lines:

@@ -40,7 +40,7 @@ class Task:
     overwrite: bool = False
     reserved_file: str = ""
     since_ns: int = 0
-    # x_convert --asset-library: the input becomes an asset .blend (cli/library_plan.py says what
+    # x_convert --asset-library: the input becomes an asset .blend (cli/library/plan.py says what
     # is in here); empty for a conversion.
     asset: dict = field(default_factory=dict)
 

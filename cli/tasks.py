@@ -3,8 +3,8 @@
 
 from __future__ import annotations
 
-from .asset_library import build_asset
 from .convert import convert_task
+from .library.asset import build_asset
 from .plan import Record, Task
 
 

@@ -118,7 +118,7 @@ def test_one_collection_asset_per_model_named_after_it(built):
 
 def test_catalogs_tags_and_descriptions(built, addon):
     _, library, report, _ = built
-    catalogs = importlib.import_module(addon.__name__ + ".cli.catalogs")
+    catalogs = importlib.import_module(addon.__name__ + ".cli.library.catalogs")
     found = catalogs.read(library)
     assert {c.path for c in found.values()} == {"animals", "people", "props", "props/air"}
     for name, rec in by_name(report).items():
@@ -258,7 +258,7 @@ def test_appending_an_asset_gives_what_importing_the_x_gives(built, addon, impor
 def test_the_contact_sheet_shows_every_asset(built, addon):
     library = built[1]
     png = importlib.import_module(addon.__name__ + ".common.png")
-    sheet_mod = importlib.import_module(addon.__name__ + ".cli.contact_sheet")
+    sheet_mod = importlib.import_module(addon.__name__ + ".cli.library.contact_sheet")
     sheet = png.decode_png((library / "index.png").read_bytes())
     grid = sheet_mod.layout(6, SIZE)
     assert sheet.shape == (grid.size[1], grid.size[0], 4)

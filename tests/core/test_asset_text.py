@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from io_scene_x.cli.asset_text import MAX_SETS, AnimationSetInfo, AssetSummary, description, tags
+from io_scene_x.cli.library.text import MAX_SETS, AnimationSetInfo, AssetSummary, description, tags
 
 
 def test_tags_say_what_the_model_is():

@@ -11,7 +11,7 @@ import uuid
 from pathlib import Path
 
 import pytest
-from io_scene_x.cli import catalogs
+from io_scene_x.cli.library import catalogs
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -89,7 +89,7 @@ _MERGER = textwrap.dedent("""
     import sys
     sys.path[:0] = [{tests!r}, {scripts!r}]
     import conftest  # loads the checkout as the package io_scene_x
-    from io_scene_x.cli import catalogs
+    from io_scene_x.cli.library import catalogs
     for i in range(40):
         catalogs.merge({lib!r}, [f"{{sys.argv[1]}}/{{i}}"])
 """)

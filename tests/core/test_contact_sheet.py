@@ -7,7 +7,7 @@ import zlib
 
 import numpy as np
 import pytest
-from io_scene_x.cli import bitmap_font, contact_sheet
+from io_scene_x.cli.library import bitmap_font, contact_sheet
 from io_scene_x.common import png
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 from io_scene_x.cli.arguments import build_parser, usage_error
-from io_scene_x.cli.catalogs import catalog_id
-from io_scene_x.cli.library_plan import plan_library
+from io_scene_x.cli.library.catalogs import catalog_id
+from io_scene_x.cli.library.plan import plan_library
 from io_scene_x.cli.plan import Record, Task
 
 X = b"xof 0303txt 0032\n"

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""What an imported collection holds, for the asset's tags and description (``asset_text``).
+"""What an imported collection holds, for the asset's tags and description (``text``).
 
 Animation sets are the actions the objects play or hold in NLA tracks, one per set however
 many actions Blender split it into (4.2 makes one action per animated ID, each with the set's
@@ -13,10 +13,10 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..common import contract
-from ..xfile_core.errors import XFileError
-from ..xfile_core.header import HEADER_SIZE, parse_header
-from .asset_text import AnimationSetInfo, AssetSummary
+from ...common import contract
+from ...xfile_core.errors import XFileError
+from ...xfile_core.header import HEADER_SIZE, parse_header
+from .text import AnimationSetInfo, AssetSummary
 
 
 def _actions(objects: list[bpy.types.Object]) -> list[bpy.types.Action]:

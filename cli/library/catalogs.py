@@ -21,7 +21,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..xfile_core.atomic import write_atomically
+from ...xfile_core.atomic import write_atomically
 from .file_lock import locked
 
 CATS_FILE = "blender_assets.cats.txt"

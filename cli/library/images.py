@@ -18,9 +18,9 @@ from pathlib import Path
 
 import bpy
 
-from ..common import image_files
-from ..common.write_policy import SAME, WritePolicy, free_name, same_file
-from ..xfile_core.atomic import write_atomically
+from ...common import image_files
+from ...common.write_policy import SAME, WritePolicy, free_name, same_file
+from ...xfile_core.atomic import write_atomically
 from .catalogs import CATS_FILE, LOCK_FILE
 from .contact_sheet import SHEET_NAME
 from .file_lock import locked

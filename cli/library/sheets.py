@@ -13,10 +13,10 @@ from pathlib import Path
 
 import bpy
 
-from ..blender.preview import preview_pixels
-from ..common.png import write_png
+from ...blender.preview import preview_pixels
+from ...common.png import write_png
+from ..inputs import walk
 from . import contact_sheet
-from .inputs import walk
 
 
 def library_blends(library: Path) -> list[Path]:

@@ -3,7 +3,7 @@
 
 Every ``.x`` model (and, with ``--entities``, every ``.fpe`` entity too) found in the inputs
 becomes ``OUT/<its folder below the folder given>/<stem>.blend``; an entity whose ``.blend``
-would be a model's is ``<stem>.fpe.blend``. Its catalog is that folder (``cli/catalogs.py``),
+would be a model's is ``<stem>.fpe.blend``. Its catalog is that folder (``catalogs``),
 none for a file given by itself. The outputs are placed over the whole input list before
 ``--shard`` takes its share, so every shard names every file as one unsharded run does. An
 existing ``.blend`` is skipped (resuming a run) unless ``--overwrite``.
@@ -21,12 +21,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.file_checks import not_regular
-from ..common.write_policy import path_key
-from .arguments import animation_options, parse_shard
+from ...common.file_checks import not_regular
+from ...common.write_policy import path_key
+from ..arguments import animation_options, parse_shard
+from ..inputs import FPE_EXT, X_EXT, expand_inputs
+from ..plan import Record, Task, output_path
 from .catalogs import NIL_ID, catalog_id, clean_path
-from .inputs import FPE_EXT, X_EXT, expand_inputs
-from .plan import Record, Task, output_path
 
 BLEND = ".blend"
 ENTITY_STEM_SUFFIX = ".fpe"  # tiny.fpe beside tiny.x: tiny.fpe.blend

@@ -8,8 +8,8 @@ actions (playing or in NLA tracks), materials and images. Then:
 
 1. the preview: the middle frame of the first animation rendered (``blender/preview.py``)
    and written into the collection's preview, saved with the file;
-2. the asset data: tags and description (``asset_text``), and the catalog of its folder;
-3. its images copied beside the ``.blend`` and named by ``//`` paths (``asset_images``);
+2. the asset data: tags and description (``text``), and the catalog of its folder;
+3. its images copied beside the ``.blend`` and named by ``//`` paths (``images``);
 4. the file saved, compressed, under a temporary name in the ``.blend``'s folder, checked and
    renamed into place (``outputs.Staged``): a failure leaves no ``.blend``, or the old one whole.
 
@@ -26,19 +26,19 @@ from pathlib import Path
 
 import bpy
 
-from ..blender import preview
-from ..common.file_checks import check_start, not_regular
-from ..importer.options import ImportOptions
-from ..xfile_core import XFileError
-from .asset_images import localize
-from .asset_summary import summarize
-from .asset_text import description, tags
+from ...blender import preview
+from ...common.file_checks import check_start, not_regular
+from ...importer.options import ImportOptions
+from ...xfile_core import XFileError
+from ..convert import ConversionError, operator_error, quiet_stdout
+from ..inputs import FPE_EXT
+from ..outputs import OutputError, Staged
+from ..plan import Record, Task, task_policy
 from .catalogs import LOCK_FILE, catalog_id
-from .convert import ConversionError, operator_error, quiet_stdout
-from .inputs import FPE_EXT
-from .library_plan import catalog_entry
-from .outputs import OutputError, Staged
-from .plan import Record, Task, task_policy
+from .images import localize
+from .plan import catalog_entry
+from .summary import summarize
+from .text import description, tags
 
 
 def build_asset(task: Task, verbose: bool = False) -> Record:
@@ -64,8 +64,8 @@ def build_asset(task: Task, verbose: bool = False) -> Record:
 def import_model(src: Path, import_kw: dict):
     """Import ``src`` (a ``.x`` or ``.fpe``) into the current, empty file; (collection, result,
     model path, entity or None). ConversionError when there is nothing to make an asset of."""
-    from ..fpe.build import find_model, import_fpe, read_entity
-    from ..importer import import_file
+    from ...fpe.build import find_model, import_fpe, read_entity
+    from ...importer import import_file
 
     options = ImportOptions(**import_kw)
     if src.suffix.lower() == FPE_EXT:

@@ -13,24 +13,24 @@ from pathlib import Path
 
 import bpy
 
-from ..xfile_core.errors import XFileError
+from ...xfile_core.errors import XFileError
+from ..plan import Record
 from .catalogs import LOCK_FILE, CatalogError, merge
 from .file_lock import locked
-from .plan import Record
 
 
 def register_refusal(args: argparse.Namespace) -> str:
     """Why ``--register`` cannot work in this Blender ("" when it can, or was not asked for)."""
     if not args.register:
         return ""
-    from ..blender.asset_prefs import refusal
+    from ...blender.asset_prefs import refusal
 
     return refusal()
 
 
 def finish(args: argparse.Namespace, records: list[Record]) -> tuple[list[str], list[str]]:
     """Catalogs, sheets and registration after the tasks; (lines to print, errors)."""
-    from .library_sheets import write_sheets
+    from .sheets import write_sheets
 
     library = Path(args.asset_library)
     lines, errors = [], []
@@ -50,7 +50,7 @@ def finish(args: argparse.Namespace, records: list[Record]) -> tuple[list[str], 
     except (OSError, XFileError) as e:  # a full disk, a folder that cannot be written
         errors.append(f"the contact sheets could not be written: {e}")
     if args.register:
-        from ..blender.asset_prefs import register
+        from ...blender.asset_prefs import register
 
         try:
             lines.append("register: " + register(args.register, str(library.resolve())))
