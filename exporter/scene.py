@@ -105,13 +105,15 @@ class SceneBuild:
         self.notes.setdefault(kind, []).append((name, count))
 
     def flush_notes(self) -> None:
-        """One warning per kind of loss, with counts and an example."""
+        """One warning per kind of loss (one info line per kind of choice), with counts and an example."""
         for kind, cases in self.notes.items():
             total = sum(c for _, c in cases)
             one = len(cases) == 1
-            self.warn(_NOTES[kind].format(n=len(cases), total=total, s="" if one else "s",
-                                          es="" if one else "es", it="it" if one else "them",
-                                          its="its" if one else "their", example=cases[0][0]))
+            tell = self.info if kind in _INFO_KINDS else self.warn
+            tell(_NOTES[kind].format(n=len(cases), total=total, s="" if one else "s",
+                                     es="" if one else "es", it="it" if one else "them",
+                                     its="its" if one else "their", hold="holds" if one else "hold",
+                                     example=cases[0][0]))
         self.notes.clear()
 
     def file_matrix(self, local: np.ndarray) -> np.ndarray:
@@ -122,6 +124,8 @@ class SceneBuild:
 
 
 _NOTES = {
+    "merged_slots": "{n} mesh{es} {hold} a material in several slots ({total} repeated, e.g. '{example}'): "
+                    "each material is listed once per mesh (Assimp rejects a list naming one twice)",
     "shape_mix": "shape keys cannot be written (.x has no morph targets): the current shape-key mix "
                  "is written for {n} object{s}, e.g. '{example}'",
     "shape_basis": "shape keys cannot be written (.x has no morph targets): the basis shape is written "
@@ -136,6 +140,9 @@ _NOTES = {
                            "to {it}, {its} strokes not (.x holds meshes; convert them to meshes to export "
                            "them), e.g. '{example}'",
 }
+
+# The kinds above that are the export's choice, not a loss: told as info lines.
+_INFO_KINDS = {"merged_slots"}
 
 
 def chosen_objects(context, options: ExportOptions) -> list[bpy.types.Object]:
@@ -438,11 +445,30 @@ def _convert(build: SceneBuild, me: bpy.types.Mesh, key: object, name: str, slot
             if bmat is not None and not mat.extras:
                 mat.extras = build.custom.objects(bmat, f"material '{bmat.name}'")
         per_face = mesh_mod.face_materials(arrays, len(mats))
+        mats, per_face, repeated = _distinct_materials(mats, per_face)
+        if repeated:
+            build.note("merged_slots", ob_name, repeated)
         mesh.material_list = MaterialList(len(mats), per_face, mats)
     build.stats.meshes += 1
     build.stats.vertices += len(mesh.positions)
     build.stats.faces += len(mesh.faces)
     return mesh
+
+
+def _distinct_materials(mats: list, per_face: np.ndarray) -> tuple[list, np.ndarray, int]:
+    """Each material once in a mesh's list, the faces of a repeated slot on its first entry; and
+    how many slots were repeats. Two slots holding one material draw alike in every reader, and
+    Assimp fails its validation on a list that names one material twice (inline or referenced)."""
+    entry: dict[int, int] = {}
+    distinct: list = []
+    remap = np.empty(len(mats), dtype=per_face.dtype)
+    for i, mat in enumerate(mats):
+        j = entry.setdefault(id(mat), len(distinct))
+        if j == len(distinct):
+            distinct.append(mat)
+        remap[i] = j
+    repeated = len(mats) - len(distinct)
+    return (distinct, remap[per_face], repeated) if repeated else (mats, per_face, 0)
 
 
 def _bake_uv_mappings(build: SceneBuild, me: bpy.types.Mesh, arrays, slots: tuple) -> None:

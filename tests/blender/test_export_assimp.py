@@ -133,3 +133,22 @@ def test_assimp_reads_instances_written_as_copies(addon, clean_scene, xdir):
     path2 = xdir / "refs.x"
     assert export(addon, path2, format="bin", instance_meshes=True).meshes == 1
     assert len(mod(addon, "xfile_core").read_file(str(path2)).all_meshes()) == 1
+
+
+def test_a_material_in_two_slots_is_listed_once(addon, clean_scene, xdir):
+    """Imported files often list one material twice in a mesh (two subsets, one look); Assimp
+    fails its validation on such a list, so the export lists the material once."""
+    cone = cone_object("Cone", segments=7)
+    red, blue = principled("Red", (1, 0, 0, 1)), principled("Blue", (0, 0, 1, 1))
+    for mat in (red, blue, red):
+        cone.data.materials.append(mat)
+    cone.data.polygons.foreach_set("material_index", np.array([0] * 5 + [1, 1, 2, 2], np.int32))
+    cone.data.update()
+    path = xdir / "slots.x"
+    result = export(addon, path)
+    assert "1 mesh holds a material in several slots (1 repeated, e.g. 'Cone')" in " ".join(result.infos)
+    assert not any("several slots" in w for w in result.warnings)
+    mesh = mod(addon, "xfile_core").read_file(str(path)).all_meshes()[0]
+    assert [m.name for m in mesh.material_list.materials] == ["Red", "Blue"]
+    assert mesh.material_list.face_indexes.tolist() == [0] * 5 + [1, 1, 0, 0]
+    assert assimp_info(path)["Materials"] == "2"
