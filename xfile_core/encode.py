@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The typed model to the generic tree, with the standard templates.
 
-A Mesh or Material object that appears in several places is written once and
-referenced by name afterwards (``{Name}``); unnamed shared ones get a name.
+A Mesh object that appears in several places is written once and referenced by name
+afterwards (``{Name}``); unnamed shared ones get a name. A Material that several material
+lists (or one list twice) name is written at the top level, before the frames, and every list
+references it: Irrlicht resolves a reference only to a top-level Material, so a material
+written inside the first mesh that uses it would be lost (or crash the loader) in the others.
 """
 
 from __future__ import annotations
@@ -96,6 +99,17 @@ class Encoder:
                     count[id(mat)] = count.get(id(mat), 0) + 1
         return {k for k, v in count.items() if v > 1}
 
+    def _shared_list_materials(self) -> list[Material]:
+        """The materials named by material lists more than once, in order of first use, that are
+        not top-level materials already."""
+        out: dict[int, Material] = {}
+        top = {id(m) for m in self.scene.materials}
+        for mesh in self.scene.all_meshes():
+            for mat in mesh.material_list.materials if mesh.material_list else ():
+                if id(mat) in self.shared and id(mat) not in top:
+                    out.setdefault(id(mat), mat)
+        return list(out.values())
+
     def _name_for(self, obj, prefix: str) -> str | None:
         name = getattr(obj, "name", None)
         if name or id(obj) not in self.shared:
@@ -123,6 +137,8 @@ class Encoder:
                 DataObject("AnimTicksPerSecond", members={"AnimTicksPerSecond": int(scene.ticks_per_second)})
             )
         for mat in scene.materials:
+            objects.append(self.material(mat))
+        for mat in self._shared_list_materials():
             objects.append(self.material(mat))
         for mesh in scene.meshes:
             objects.append(self.mesh_or_ref(mesh))

@@ -174,9 +174,21 @@ def shear_scene() -> None:
     two_bones("NONE")
 
 
+def shared_materials_scene() -> None:
+    """Two meshes with the same two materials (and one using them the other way round): Irrlicht
+    finds a referenced material only at the top level of the file."""
+    mats = [principled("Paint", (0.8, 0.1, 0.1, 1)), principled("Chrome", (0.6, 0.6, 0.7, 1))]
+    for i, order in enumerate(((0, 1), (1, 0))):
+        ob = cube_object(f"Part{i}", size=2.0 + i)  # unlike meshes: Assimp would merge instances
+        ob.location = (3.0 * i, 0.0, 0.0)
+        for k in order:
+            ob.data.materials.append(mats[k])
+        ob.data.polygons.foreach_set("material_index", np.array([0, 0, 0, 1, 1, 1], np.int32))
+
+
 SCENES = {"rig": rig_scene, "materials": materials_scene, "colours": colours_scene,
           "hierarchy": hierarchy_scene, "ngons": ngons_scene, "tiny": tiny_scene,
-          "hinge": hinge_scene, "shear": shear_scene}
+          "hinge": hinge_scene, "shear": shear_scene, "shared_materials": shared_materials_scene}
 
 
 # --- Blender's deformed vertices, in the file's coordinates ----------------------------------------
