@@ -94,7 +94,9 @@ def frame_grid(times: list[np.ndarray], ticks_per_second: float) -> tuple[float,
     frame rate ``ticks_per_second / step`` Blender can play, or None when there is none.
 
     A key one tick before another is the exporter's partner of a constant step (it holds the
-    old value up to the change): it is not counted. The candidates are the greatest common
+    old value up to the change): it is not counted, unless such keys are most of them (a file
+    keyed at every tick, as Luanti's exporters write at AnimTicksPerSecond = the frame rate,
+    is on its 1-tick grid). The candidates are the greatest common
     divisor of the other key times and the three most common steps between keys; the coarsest
     playable one that holds at least 3/4 of them wins, so a few keys between frames (one
     half-frame key among 24-fps keys) keep fractional frames instead of doubling the rate,
@@ -104,7 +106,8 @@ def frame_grid(times: list[np.ndarray], ticks_per_second: float) -> tuple[float,
     if not ints or len(ints) != len(times):
         return None
     allt = np.unique(np.concatenate(ints))
-    considered = allt[~np.isin(allt + 1, allt)]
+    partner = np.isin(allt + 1, allt)
+    considered = allt[~partner] if np.count_nonzero(partner) * 2 < len(allt) else allt
     if not len(considered):
         return None
     steps: Counter = Counter()
@@ -144,6 +147,16 @@ def on_whole_frames(times: list[np.ndarray], frames_per_tick: float) -> bool:
         if np.abs(f - np.round(f)).max(initial=0.0) > 1e-6:
             return False
     return True
+
+
+def grid_rate(ticks_per_second: float, step: float) -> float:
+    """The scene's frame rate for keys on a ``step``-tick grid: one frame a tick when every tick
+    is a key's (Luanti's and Irrlicht's files count frames in ticks, and their mods name frame
+    ranges by those numbers: mobs_sand_monster.x keys every tick at 23 per second), else
+    :func:`playable_rate` of the grid."""
+    if step == 1 and MIN_FPS <= ticks_per_second <= MAX_FPS:
+        return float(ticks_per_second)
+    return playable_rate(ticks_per_second / step)
 
 
 def playable_rate(grid_fps: float) -> float:

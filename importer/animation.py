@@ -480,7 +480,7 @@ def _set_scene_rate(build: ImportBuild, base: timebase.KeyTimeUnit) -> tuple[flo
     if grid is None:
         return fps / tps, f"scene kept at {fps:g} fps (the keys sit on no regular grid)"
     step, how = grid
-    rate = timebase.playable_rate(tps / step)
+    rate = timebase.grid_rate(tps, step)
     render.fps, render.fps_base = timebase.scene_rate(rate)
     return rate / tps, f"scene set to {rate:g} fps: {how}"
 

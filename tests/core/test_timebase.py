@@ -62,3 +62,17 @@ def test_the_most_common_step_when_no_grid_holds_three_quarters():
     t = np.array([0, 160, 320, 480, 490, 650])
     step, how = grid(t)
     assert step == 160 and how.startswith("4 of 6 key times")
+
+
+def test_keys_at_every_tick_are_on_the_one_tick_grid():
+    """Luanti's mobs are keyed at every tick with AnimTicksPerSecond 30 (mobs_human.x): the scene
+    plays 30 fps with one frame a tick, so the mod's frame ranges stay the file's; every key has
+    a key one tick after it, which does not make them constant-step partners."""
+    step, how = timebase.frame_grid([np.arange(0, 221), np.arange(0, 221, 5)], 30)
+    assert step == 1.0 and timebase.playable_rate(30 / step) == 30
+    assert how == "every key time is on its 1-tick grid of whole frames"
+
+
+def test_one_frame_a_tick_when_every_tick_is_keyed():
+    assert timebase.grid_rate(23, 1.0) == 23  # not doubled to 46: frame numbers stay the file's
+    assert timebase.grid_rate(4800, 480.0) == 30 and timebase.grid_rate(10, 5.0) == 24
