@@ -18,6 +18,7 @@ DATA = "x_data"  # custom data objects kept as a small text .x file (common/kept
 # -- the scene -------------------------------------------------------------------------------
 TEMPLATES = "x_templates"  # the files' template declarations, in their order
 ENCODING = "x_encoding"  # the first imported file's text encoding
+IMPORT_SCALE = "x_import_scale"  # the Scale the first imported file was imported at
 DATA_LEADING = "x_data_leading"  # how many of the scene's x_data objects come before the frames
 MATERIALS = "x_materials"  # the top-level materials no mesh uses, by name
 

@@ -33,7 +33,7 @@ import bpy
 import numpy as np
 
 from ..blender import compat
-from ..common import axes
+from ..common import axes, contract
 from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
@@ -145,6 +145,24 @@ _NOTES = {
 _INFO_KINDS = {"merged_slots"}
 
 
+def _warn_scale_change(build: SceneBuild) -> None:
+    """Say when a scene imported from .x is written at another size than its file's: the
+    Irrlicht / Luanti target writes at Scale 10 (for models made at one Blender unit a node),
+    which makes a Luanti model imported as it is ten times its size."""
+    imported = build.context.scene.get(contract.IMPORT_SCALE) if build.context.scene else None
+    if not isinstance(imported, (int, float)) or imported <= 0:
+        return
+    factor = build.scale / float(imported)
+    if abs(factor - 1.0) <= 1e-6:
+        return
+    line = (f"the scene was imported from .x at Scale {float(imported):g} and is exported at Scale "
+            f"{build.scale:g}: what came from that file is written {factor:g} times its size")
+    if build.options.target == "IRRLICHT":
+        line += (" (this target's Scale 10 is for models made at 1 Blender unit a node; a Luanti "
+                 "model imported at Scale 1 keeps its size exported at Scale 1)")
+    build.warn(line)
+
+
 def chosen_objects(context, options: ExportOptions) -> list[bpy.types.Object]:
     """The objects the options pick, before the type rules (view layer order)."""
     # Objects linked since the last depsgraph update are not in view_layer.objects yet
@@ -209,6 +227,7 @@ def gather_frames(build: SceneBuild, objects: list[bpy.types.Object]) -> Scene:
     for ob in objects:
         if compat.is_grease_pencil(ob):  # strokes have no faces: say so, never drop them quietly
             build.note("grease_pencil_frame" if ob.as_pointer() in kept else "grease_pencil", ob.name)
+    _warn_scale_change(build)
     build.realizer.prepare(build.context, dg, objects, build.options.apply_modifiers, build.warn)
     try:
         scene, tree, frames, corrections = _build_tree(build, objects, dg)

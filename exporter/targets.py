@@ -32,8 +32,8 @@ TARGETS: tuple[Target, ...] = (
            "Irrlicht 1.8's CXMeshFileLoader and Luanti's fork: uncompressed text (Irrlicht reads no "
            "MSZIP and misreads a binary DeclData), triangles, key times as frame numbers (both ignore "
            "AnimTicksPerSecond), 4 weights a vertex (Luanti keeps the 4 strongest); scale 10, Luanti's "
-           "10 units a node for entities; animation sets one after another on one timeline, their "
-           "frame ranges in NAME.clips.json",
+           "10 units a node for entities (a scene imported from .x keeps its file's size); animation "
+           "sets one after another on one timeline, their frame ranges in NAME.clips.json",
            {"format": "txt", "global_scale": 10.0, "path_mode": "COPY", "time_base": "FRAMES",
             "triangulate": True, "max_bone_weights": 4, "one_timeline": True}),
     Target("GAMEGURU", "GameGuru / FPS Creator",
@@ -65,16 +65,25 @@ CONTROLLED: tuple[str, ...] = ("format", "float_size", "global_scale", "triangul
                                "time_base", "text_encoding", "one_timeline")
 
 
-def target_values(key: str) -> dict[str, object]:
-    """The value of every controlled option for target ``key`` (the defaults unless it overrides)."""
+def target_values(key: str, imported_scale: float | None = None) -> dict[str, object]:
+    """The value of every controlled option for target ``key`` (the defaults unless it overrides).
+
+    ``imported_scale``: the Scale the scene's first ``.x`` file was imported at, when it came
+    from one. Every target then writes that file back at its own size: a target's scale (the
+    Irrlicht / Luanti target's 10) is for models made in Blender at one unit a node, and would
+    make an imported Luanti model ten times its size."""
     if key not in BY_KEY:
         raise ValueError(f"unknown export target {key!r}: expected one of {', '.join(BY_KEY)}")
     defaults = ExportOptions()
     values = {name: getattr(defaults, name) for name in CONTROLLED}
     values.update(BY_KEY[key].overrides)
+    if imported_scale is not None and imported_scale > 0:
+        values["global_scale"] = 1.0 / float(imported_scale)
     return values
 
 
-def options_for(key: str, **changes) -> ExportOptions:
-    """ExportOptions of target ``key``, with ``changes`` (the user's own choices) on top."""
-    return dataclasses.replace(ExportOptions(), target=key, **{**target_values(key), **changes})
+def options_for(key: str, imported_scale: float | None = None, **changes) -> ExportOptions:
+    """ExportOptions of target ``key``, with ``changes`` (the user's own choices) on top;
+    ``imported_scale`` as :func:`target_values` takes it."""
+    values = target_values(key, imported_scale)
+    return dataclasses.replace(ExportOptions(), target=key, **{**values, **changes})

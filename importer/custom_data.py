@@ -157,6 +157,8 @@ def _store_top_level(build: ImportBuild, bscene, scene: Scene, templates: list[T
         earlier_decls = list(kept_templates.templates) if kept_templates is not None else []
         decls = earlier_decls + _new_templates(templates, earlier_decls)
         _keep(build, bscene, contract.TEMPLATES, [], decls, "the file's templates", declare_all=True)
+    if not bscene.get(contract.IMPORT_SCALE):
+        bscene[contract.IMPORT_SCALE] = float(build.options.global_scale)  # export compares its own
     if scene.encoding and not bscene.get(contract.ENCODING):
         bscene[contract.ENCODING] = scene.encoding  # the first file's: new names are written in it
     if build.unused_materials:

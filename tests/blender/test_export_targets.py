@@ -84,6 +84,41 @@ def test_each_target_sets_what_its_reader_needs(addon, key, want):
     assert {name: getattr(options, name) for name in want} == want
 
 
+def test_a_scene_imported_from_x_keeps_its_size_with_every_target(addon, clean_scene, xdir, capfd):
+    """The Irrlicht / Luanti target's Scale 10 is for models made at one Blender unit a node: a
+    Luanti mob (10 units a node in its file) imported as it is comes back at its own size, from
+    the panel and from x_convert; a Scale the user changes is said in a warning."""
+    from test_import_support import write_x
+
+    body = "Frame Mob { Mesh { 3; 0;0;0;, 17.7;0;0;, 0;4;0;; 1; 3;0,1,2;; } }"
+    path = write_x(xdir, body)
+    bpy.ops.import_scene.directx_x(filepath=str(path), global_scale=0.1)
+    op = _operator_defaults()
+    op.target = "IRRLICHT"
+    addon.ui.operators._apply_target(op, bpy.context)
+    assert op.global_scale == pytest.approx(10.0)  # back to the file's units from Scale 0.1
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.directx_x(filepath=str(path))
+    addon.ui.operators._apply_target(op, bpy.context)
+    assert op.global_scale == 1.0
+    out = xdir / "out.x"
+    result = mod(addon, "exporter").export_file(bpy.context, str(out),
+                                                 mod(addon, "exporter.targets").options_for("IRRLICHT", 1.0))
+    assert not any("Scale" in w for w in result.warnings)
+    assert xfile_core.read_file(out).all_meshes()[0].positions[:, 0].max() == pytest.approx(17.7)
+    result = mod(addon, "exporter").export_file(bpy.context, str(out),
+                                                 mod(addon, "exporter.targets").options_for("IRRLICHT"))
+    assert any("imported from .x at Scale 1 and is exported at Scale 10: what came from that file is "
+               "written 10 times its size" in w and "Luanti" in w for w in result.warnings)
+    capfd.readouterr()
+    converted = xdir / "converted.x"
+    assert addon.cli.main(["--target", "IRRLICHT", str(path), "-o", str(converted)]) == 0
+    assert xfile_core.read_file(converted).all_meshes()[0].positions[:, 0].max() == pytest.approx(17.7)
+    assert "times its size" not in capfd.readouterr().err
+    # A scene made in Blender (no .x import) is written at the target's Scale 10.
+    assert mod(addon, "exporter.targets").options_for("IRRLICHT").global_scale == 10.0
+
+
 def names_scene() -> None:
     """Names 3ds Max, Blender and Mixamo write: '-', a leading digit, '.', ':' and a space."""
     from test_export_common import cube_object, principled
