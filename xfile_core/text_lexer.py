@@ -20,7 +20,7 @@ import numpy as np
 from . import tokens as T
 from .errors import XFileError
 from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, shift_jis_pairs
-from .text_numbers import SEPARATORS_TO_SPACE, integer_tail, run_arrays, spaced_values
+from .text_numbers import SEPARATORS_TO_SPACE, integer_tail, run_arrays, spaced_values, strict_numbers
 
 # Space (NUL included: some writers pad with it) and comments to the end of the line, `//` or
 # `#`, which the format allows anywhere between tokens. Possessive: see the module docstring.
@@ -153,7 +153,9 @@ def _long_run(data: bytes, pos: int) -> tuple[int, bytes] | None:
     return end, spaced
 
 
-_SMALL_RUN = 4096  # runs up to this many bytes are parsed together
+# Runs up to this many bytes (a small mesh's vertices or faces) join the short ones in one
+# parse; longer ones are parsed alone, so their spaced copies are freed at once.
+_JOINED_RUN = 65536
 
 
 def _bulk_tokens(data: bytes, start: int, words: dict, pairs: bool = True) -> tuple[list, dict] | None:
@@ -212,6 +214,10 @@ def _scan(data: bytes, start: int, pattern: re.Pattern, words: dict, tokens: lis
             if found is None:
                 return None
             end, spaced = found
+            if end - at <= _JOINED_RUN:
+                runs.append((len(tokens), at, end, None))
+                append(None)
+                return end
             parts = run_arrays(spaced, spaced=True)  # parsed now, so its copy is freed now
             if parts is None:
                 return None
@@ -232,8 +238,9 @@ def _scan(data: bytes, start: int, pattern: re.Pattern, words: dict, tokens: lis
 def _bulk_numbers(data: bytes, runs: list) -> tuple[dict, dict, list] | None:
     """The NUMBERS tokens of the runs; None if any fails.
 
-    Long runs (bulk arrays) are parsed one by one, as the token-by-token lexer does; the
-    short ones, one or a few per small object, are joined and parsed by one numpy call.
+    Long runs (bulk arrays over ``_JOINED_RUN`` bytes) are parsed one by one, as the
+    token-by-token lexer does; the others, one or a few per small object and a small mesh's
+    arrays, are joined and parsed by one numpy call.
     Gives where each run (and integer tail) ends, each run's token by its index, and the
     (index, token) of integer tails, which follow their runs' heads.
     """
@@ -289,6 +296,16 @@ def _small_runs(data: bytes, tokens: dict, runs: list, extra: list, run_ends: di
             tokens[index] = (T.NUMBERS, values[lo:hi], a)
             continue
         cut = int(np.searchsorted(starts, begins[r] + split))
+        if b - a > _LONG_RUN and cut < hi and np.abs(values[cut:hi]).max() >= 2.0**53:
+            # A longer run's integers as the run alone gives them: parsed as integers, exact.
+            parts = run_arrays(joined[begins[r] : begins[r] + b - a], spaced=True)
+            if parts is None:
+                return False
+            tokens[index] = (T.NUMBERS, parts[0][0], a)
+            if len(parts) == 2:
+                extra.append((index, (T.NUMBERS, parts[1][0], a + parts[1][1])))
+                run_ends[a + parts[1][1]] = b
+            continue
         tail = values[cut:hi].astype(np.int64)
         if cut == lo:
             tokens[index] = (T.NUMBERS, tail, a)
@@ -317,7 +334,10 @@ class TextLexer:
         self.special_numbers = 0  # count of 1.#QNAN0-style values read as 0
         self.pending: list[tuple] = []  # a run's integer tail, returned as the next token
         self._words: dict[bytes, tuple] = {}  # each distinct word's (kind, value), decoded once
-        found = _bulk_tokens(data, start, self._words, shift_jis) if bulk else None
+        found = None
+        if bulk:
+            with strict_numbers():  # set once for every run of the data, not per run
+                found = _bulk_tokens(data, start, self._words, shift_jis)
         self._tokens, self._run_ends = found if found is not None else (None, None)
         self._index = 0
         self._line_ends: np.ndarray | None = None

@@ -121,3 +121,42 @@ def test_fixed_point_is_bit_identical_to_float_parsing():
 @pytest.mark.parametrize("text", [b"1.5 2.25 ", b"1.500000 2.5 ", b"1.500000e3 ", b"1.500000 5. "])
 def test_fixed_point_refuses_what_it_cannot_read_exactly(text):
     assert TN.fixed_point(text) is None
+
+
+def _run_file(*runs: bytes) -> bytes:
+    return b"xof 0303txt 0032\n" + b"".join(b"Frame F%d {\n%s\n}\n" % (i, run) for i, run in enumerate(runs))
+
+
+def test_runs_of_a_small_mesh_join_the_one_parse(monkeypatch):
+    """Runs up to ``_JOINED_RUN`` bytes are parsed with the short ones, longer ones alone."""
+    vertices = b",\n".join(b"%d.250000;-0.500000;%d.125000;" % (i, -i) for i in range(200)) + b";"
+    faces = b",\n".join(b"3;%d,%d,%d;" % (i, i + 1, i + 2) for i in range(300)) + b";"
+    big = b",\n".join(b"%d.500000;1.000000;0.000000;" % i for i in range(3000)) + b";"
+    assert TL._LONG_RUN < len(vertices) <= TL._JOINED_RUN < len(big)
+    alone = []
+    real = TL.run_arrays
+    monkeypatch.setattr(TL, "run_arrays", lambda *a, **k: alone.append(1) or real(*a, **k))
+    tokens, _ = TL._bulk_tokens(_run_file(vertices, faces, big), 16, {})
+    assert len(alone) == 1  # only the run over _JOINED_RUN bytes
+    numbers = [t[1] for t in tokens if t[0] == TL.T.NUMBERS]
+    assert [a.dtype.kind for a in numbers] == ["f", "i", "f"]
+    assert numbers[0][:3].tolist() == [0.25, -0.5, 0.125] and numbers[1][:4].tolist() == [3, 0, 1, 2]
+
+
+def test_a_joined_run_keeps_its_large_integers_exact():
+    """Integers of 2**53 and more after a longer run's decimals are int64 as the run alone
+    gives them, not rounded through the floats of the joined parse."""
+    head = b" ".join(b"%d.500000;" % i for i in range(400))
+    huge = [2**53 + 1, 2**54 + 1, 2**60 + 3, 2**62 + 5, 2**53 + 7]
+    run = head + b" " + b", ".join(b"%d" % n for n in huge) + b";"
+    assert TL._LONG_RUN < len(run) <= TL._JOINED_RUN
+    data = _run_file(run)
+    fast = [t for t in TL._bulk_tokens(data, 16, {})[0] if t[0] == TL.T.NUMBERS]
+    lexer = TL.TextLexer(data, "t.x", 16, bulk=False)
+    slow = []
+    while (token := lexer.next())[0] != TL.T.EOF_:
+        if token[0] == TL.T.NUMBERS:
+            slow.append(token)
+    assert [(t[1].dtype.str, t[1].tobytes(), t[2]) for t in fast] == [
+        (t[1].dtype.str, t[1].tobytes(), t[2]) for t in slow]
+    assert fast[-1][1].tolist() == huge
