@@ -333,7 +333,7 @@ class Decoder:
                 self._check_indices(
                     child, normals.faces.indices, len(normals.vectors), "normal face", "normals"
                 )
-                if len(normals.faces) != n_faces or not np.array_equal(normals.faces.sizes, mesh.faces.sizes):
+                if len(normals.faces) != n_faces or not (normals.faces.sizes == mesh.faces.sizes).all():
                     self.warn(
                         f"mesh {obj.name!r}: MeshNormals faces do not match the mesh faces; "
                         "the normals are kept but an importer should not use them"
@@ -396,7 +396,13 @@ class Decoder:
         return mesh
 
     def _check_indices(self, obj: DataObject, indices: np.ndarray, limit: int, what: str, of: str) -> None:
-        if len(indices) and (indices.min() < 0 or indices.max() >= limit):
+        if not len(indices):
+            return
+        if indices.dtype.kind in "iu":  # one pass: a negative index seen as unsigned is huge
+            inside = int(indices.view(f"u{indices.dtype.itemsize}").max()) < limit
+        else:
+            inside = not (indices.min() < 0 or indices.max() >= limit)
+        if not inside:
             bad = int(indices[(indices < 0) | (indices >= limit)][0])
             raise self.error(obj, f"{what} index {bad} is out of range: there are {limit} {of}")
 
@@ -540,7 +546,7 @@ class Decoder:
                 if n
                 else np.zeros((0, 2))
             )
-        if n and not (np.isfinite(table[:, 0]).all() and np.abs(table[:, 0]).max() < 2.0**53):
+        if n and not np.abs(table[:, 0]).max() < 2.0**53:  # False for NaN and infinities too
             raise self.error(obj, "key times must be whole tick counts, found a non-finite or huge one")
         times = table[:, 0].astype(np.int64)
         values = np.asarray(table[:, 2:], dtype=np.float64)

@@ -91,7 +91,7 @@ class DataObject:
 
     def is_a(self, template: str) -> bool:
         """Template names match case-insensitively (real files write TextureFileName)."""
-        return self.template.lower() == template.lower()
+        return self.template == template or self.template.lower() == template.lower()
 
     def child_objects(self, template: str | None = None) -> list[DataObject]:
         return [

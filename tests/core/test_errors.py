@@ -156,3 +156,32 @@ def test_overflowing_numbers():
     assert "must be an integer, found inf" in error_of(HEADER + b"Mesh m { 1e999; }")
     text = HEADER + b"template T { <11111111-2222-3333-4444-555555555555> array DWORD a[1e999]; }"
     assert "must be an integer" in error_of(text)
+
+
+@pytest.mark.parametrize("index", [b"-1", b"-2147483648", b"3"])
+def test_face_index_below_zero_or_at_the_count_is_out_of_range(index):
+    text = HEADER + b"\nMesh tri { 3; 0;0;0;, 1;0;0;, 0;1;0;; 1; 3;0,1,%s;; }" % index
+    assert error_of(text) == (
+        f"cube.x:3:1: Mesh 'tri': face index {int(index)} is out of range: there are 3 vertices"
+    )
+
+
+def test_binary_face_index_of_2_to_the_31_is_out_of_range():
+    # DWORD 0x80000000 read as int32 is negative: the same message, not a huge index accepted
+    body = struct.pack("<HI", 0x07, 9) + struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    body += struct.pack("<HI", 0x06, 5) + struct.pack("<5I", 1, 3, 0, 1, 2**31)
+    data = b"xof 0303bin 0032" + struct.pack("<HI", 0x01, 4) + b"Mesh" + struct.pack("<HI", 0x01, 3) + b"tri"
+    data += struct.pack("<H", 0x0A) + struct.pack("<HI", 0x06, 1) + struct.pack("<I", 3) + body
+    data += struct.pack("<H", 0x0B)
+    assert error_of(data).endswith(f"face index {-(2**31)} is out of range: there are 3 vertices")
+
+
+@pytest.mark.parametrize("time", [b"1.#INF00", b"-1.#INF00", b"1.#QNAN0", b"9007199254740992"])
+def test_key_times_that_are_not_tick_counts(time):
+    text = HEADER + (b"Frame b {}\nAnimationSet s { Animation { {b}\n"
+                     b" AnimationKey { 2; 1; %s; 3; 0.0, 0.0, 0.0;;; } } }" % time)
+    message = "key times must be whole tick counts, found a non-finite or huge one"
+    if b"#" in time:  # MSVC specials read as 0: a tick count
+        assert read_bytes(text).animation_sets[0].animations[0].keys[0].times.tolist() == [0]
+    else:
+        assert message in error_of(text)
