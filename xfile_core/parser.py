@@ -469,6 +469,9 @@ class Parser:
         if layout.count_at is None:
             width = layout.prefix + layout.suffix
             return Rows.of_width(template.name, self.take(n * width, what), width)
+        rows = self._uniform_rows(template, layout, n)
+        if rows is not None:
+            return rows
         least = n * (layout.prefix + layout.suffix)
         self.contiguous(0)  # queues every number that follows
         if least > self.numbers_left():
@@ -496,6 +499,23 @@ class Parser:
         if starts is None:
             raise self.error(f"the {n} elements of {what} run past the numbers that follow", self.buf_offset)
         return Rows(template.name, self.take(starts[-1], what), np.asarray(starts, dtype=np.int64))
+
+    def _uniform_rows(self, template: Template, layout: _Layout, n: int) -> Rows | None:
+        """``_rows`` when all ``n`` count-prefixed elements have one size and lie in the current
+        run of numbers (animation keys, faces); None for anything else, which ``_rows`` reads
+        (and reports) the long way."""
+        buf, pos = self.buf, self.bufpos
+        if pos + n * (layout.prefix + layout.suffix) > len(buf):
+            return None
+        first = buf[pos + layout.count_at]
+        if not 0 <= first < 2**53 or first != int(first):
+            return None
+        width = layout.prefix + int(first) + layout.suffix
+        end = pos + n * width
+        if end > len(buf) or not (buf[pos + layout.count_at : end : width] == first).all():
+            return None
+        self.bufpos = end
+        return Rows.of_width(template.name, buf[pos:end], width)
 
     def layout(self, template: Template) -> _Layout | None:
         """The flat numeric layout of a struct, or None when it holds strings or several variable arrays."""
@@ -603,15 +623,17 @@ class Parser:
             self.skipped[template_name] = (first, count + 1)
             self._skip_object()
             return
-        obj = DataObject(template_name, name, guid, offset=start)
-        size = _leaves(template, self._leaves)
-        if size > len(self.lex.data) - self.lex.pos + _SLACK:
+        size = self._leaves.get(id(template))
+        if size is None:
+            size = _leaves(template, self._leaves)
+        if size > len(lex.data) - lex.pos + _SLACK:
             raise self.error(
                 f"template {template_name} holds {size} values, more than the "
-                f"{len(self.lex.data) - self.lex.pos} bytes that remain",
+                f"{len(lex.data) - lex.pos} bytes that remain",
                 start,
             )
-        obj.members = self.parse_members(template, _Owner(template_name, name))
+        obj = DataObject(template_name, name, guid, self.parse_members(template, _Owner(template_name, name)),
+                         offset=start)
         if (self.bufpos < len(self.buf) or self.segments) and self.numbers_left():
             raise self.error(
                 f"{self.numbers_left()} numbers left over after the members of {template_name}"

@@ -340,6 +340,9 @@ class TextLexer:
                 found = _bulk_tokens(data, start, self._words, shift_jis)
         self._tokens, self._run_ends = found if found is not None else (None, None)
         self._index = 0
+        if self._tokens is not None:
+            self._last = len(self._tokens) - 1
+            self.next = self._next_bulk
         self._line_ends: np.ndarray | None = None
 
     @property
@@ -360,15 +363,19 @@ class TextLexer:
         line_start = int(self._line_ends[line - 1]) + 1 if line else 0
         return line + 1, offset - line_start + 1
 
+    def _next_bulk(self) -> tuple:
+        """``next`` over the tokens found at once (bound as ``next`` when there are any)."""
+        i = self._index
+        tok = self._tokens[i]
+        if i < self._last:
+            self._index = i + 1
+        # the end of a run of numbers (for object names that are numbers), else the token's start
+        self.pos = self._run_ends[tok[2]] if tok[0] == T.NUMBERS else tok[2]
+        return tok
+
     def next(self) -> tuple:
         if self._tokens is not None:
-            i = self._index
-            if i < len(self._tokens) - 1:
-                self._index = i + 1
-            tok = self._tokens[i]
-            # the end of a run of numbers (for object names that are numbers), else the token's start
-            self.pos = self._run_ends[tok[2]] if tok[0] == T.NUMBERS else tok[2]
-            return tok
+            return self._next_bulk()
         if self.pending:
             return self.pending.pop()
         data = self.data

@@ -54,8 +54,10 @@ class Rows:
     @classmethod
     def of_width(cls, template: str, flat: np.ndarray, width: int) -> Rows:
         """Rows that all hold ``width`` numbers."""
-        n = len(flat) // width if width else 0
-        return cls(template, flat, np.arange(n + 1, dtype=np.int64) * width, width)
+        if not width:
+            return cls(template, flat, np.zeros(1, dtype=np.int64), width)
+        n = len(flat) // width
+        return cls(template, flat, np.arange(0, (n + 1) * width, width, dtype=np.int64), width)
 
     def table(self) -> np.ndarray:
         """The rows as a 2-D array; only for rows of one width."""

@@ -160,3 +160,60 @@ def test_a_joined_run_keeps_its_large_integers_exact():
     assert [(t[1].dtype.str, t[1].tobytes(), t[2]) for t in fast] == [
         (t[1].dtype.str, t[1].tobytes(), t[2]) for t in slow]
     assert fast[-1][1].tolist() == huge
+
+
+KEYS = b"""xof 0303txt 0032
+Frame b {}
+AnimationSet s { Animation { {b}
+  AnimationKey { 2; 3; 0;3;1.5,2,3;;, 10;3;4,5,6.25;;, 20;3;7,8,9;;; }
+  AnimationKey { 0; 2; 0;4;1,0,0,0;;, 5;4;0.5,0.5,0.5,0.5;;; }
+  AnimationKey { 4; 2; 0;16;1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1;;, 9;16;1,0,0,0,0,1,0,0,0,0,1,0,1,2,3,1;;; }
+} }
+Mesh m { 3; 0;0;0;, 1;0;0;, 0;1;0;; 2; 3;0,1,2;, 4;0,1,2,0;; }
+"""
+
+
+def _rows_of(doc) -> list:
+    out = []
+
+    def walk(obj):
+        for value in obj.members.values():
+            if isinstance(value, Rows):
+                out.append((value.template, value.flat.dtype.str, value.flat.tobytes(), value.starts.tolist(),
+                            value.width))
+        for child in obj.children:
+            if hasattr(child, "members"):
+                walk(child)
+
+    for obj in doc.objects:
+        walk(obj)
+    return out
+
+
+def _long_way(monkeypatch, data: bytes):
+    """``data`` read with the one-size rows fast path switched off."""
+    from xfile_core.parser import Parser
+    with monkeypatch.context() as m:
+        m.setattr(Parser, "_uniform_rows", lambda *args: None)
+        try:
+            return _rows_of(read_tree_bytes(data))
+        except XFileError as exc:
+            return str(exc)
+
+
+@pytest.mark.parametrize("edit", [
+    (b"", b""),  # keys of one size, faces of two sizes
+    (b"10;3;4,5,6.25;;", b"10;2;4,5;;"),  # a shorter key among them
+    (b"20;3;7,8,9;;;", b"20;3;7,8,9;;, 30;3;1,2,3;;;"),  # more keys than nKeys says
+    (b"3;0,1,2;,", b"1.#QNAN0;0,1,2;,"),  # a count that is not one
+    (b"2; 3;0,1,2;", b"3; 3;0,1,2;"),  # elements that run past the numbers
+])
+def test_rows_of_one_size_read_as_the_long_way_reads_them(monkeypatch, edit):
+    data = KEYS.replace(*edit)
+    try:
+        fast = _rows_of(read_tree_bytes(data))
+    except XFileError as exc:
+        fast = str(exc)
+    assert fast == _long_way(monkeypatch, data)
+    if edit[0] == b"":
+        assert [row[4] for row in fast] == [5, 6, 18, 3, None]
