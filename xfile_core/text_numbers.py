@@ -2,8 +2,10 @@
 """Runs of numbers in text `.x` to numpy arrays, bit for bit what a float parser gives.
 
 numpy's C parser reads a run with spaces for separators. Runs written with one count of
-decimals (``%f``) are read as integers and scaled, three times faster; integer tails (face
-indices after the last decimal point) stay int64, as the token-by-token lexer gives them.
+decimals (``%f``) are read as integers and scaled, three times faster; other decimals and
+exponents (``1.056794E-03``) as integer mantissas and exponents, one exact scaling each
+(``exact_decimals``); integer tails (face indices after the last decimal point) stay int64,
+as the token-by-token lexer gives them.
 """
 
 from __future__ import annotations
@@ -123,12 +125,96 @@ def fixed_point(text: bytes) -> np.ndarray | None:
 
 
 def _floats(text: bytes) -> np.ndarray | None:
-    """A run of numbers as float64: fixed-point integers when the run is long enough to pay."""
+    """A run of numbers as float64: fixed-point integers when the run is long enough to pay,
+    then mantissas and exponents as integers (``exact_decimals``), else numpy's float parser."""
     if len(text) > 32768:  # below this its dozen numpy passes cost about what they save
         values = fixed_point(text + b" ")
+        if values is None:
+            values = exact_decimals(text)
         if values is not None:
             return values
     return parse_spaced(text, np.float64)
+
+
+# 10**0 .. 10**22: every one a double exactly, so one multiplication or division by it is
+# correctly rounded.
+_POWERS = np.array([float(10**i) for i in range(23)])
+_MANTISSAS = bytes.maketrans(b"eE", b"  ")  # with the dots deleted: mantissa, then exponent
+
+
+def exact_decimals(text: bytes, b: np.ndarray | None = None, starts: np.ndarray | None = None
+                   ) -> np.ndarray | None:
+    """Every number of ``text`` (spaces between) as float64, bit for bit what a float parser
+    gives, read with numpy's integer parser, about twice as fast as its float parser.
+
+    Each number ``[-+]?digits[.digits][(e|E)[-+]digits]`` is its mantissa as an integer M (the
+    dot deleted, at most 15 digits so that M < 2**53) times ten to a power k (its exponent less
+    its decimals). For |k| <= 22, 10**|k| is a double exactly and M * 10**k (or M / 10**-k) is
+    one correctly rounded operation on exact operands: the correctly rounded value, which is
+    what a float parser returns (Clinger's fast path). None for anything else, left to the
+    float parser: other bytes, malformed numbers, longer mantissas, larger powers.
+    """
+    if b is None:
+        b = np.frombuffer(text, np.uint8)
+    space = b == 32
+    if starts is None:
+        starts = np.flatnonzero(np.diff(space.view(np.int8)) == -1) + 1
+        if len(b) and not space[0]:
+            starts = np.concatenate(([0], starts))
+    n = len(starts)
+    if not n:
+        return None
+    ends = np.flatnonzero(np.diff(space.view(np.int8)) == 1) + 1
+    if not space[-1]:
+        ends = np.concatenate((ends, [len(b)]))
+    is_sign = (b == 43) | (b == 45)
+    exps = np.flatnonzero((b | 32) == 101)
+    dots = np.flatnonzero(b == 46)
+    n_signs = int(np.count_nonzero(is_sign))
+    others = len(exps) + len(dots) + n_signs + int(np.count_nonzero(space))
+    if len(ends) != n or others + int(np.count_nonzero((b - 48) < 10)) != len(b):
+        return None  # a byte that is none of these (uint8: bytes below '0' wrap round)
+    at_e = np.full(n, -1)
+    at_dot = np.full(n, -1)
+    for positions, into in ((exps, at_e), (dots, at_dot)):
+        if len(positions):
+            owner = np.searchsorted(starts, positions, "right") - 1
+            if len(owner) > 1 and not (np.diff(owner) > 0).all():
+                return None  # two in one number
+            into[owner] = positions
+    has_e = at_e >= 0
+    has_dot = at_dot >= 0
+    if ((at_dot > at_e) & has_e).any():
+        return None  # a dot in the exponent
+    # Signs: one may start a number and one may follow its 'e'; any other is malformed.
+    lead = is_sign[starts]
+    after_e = has_e & is_sign[np.minimum(at_e + 1, len(b) - 1)]
+    if int(np.count_nonzero(lead)) + int(np.count_nonzero(after_e)) != n_signs:
+        return None
+    mantissa_end = np.where(has_e, at_e, ends)
+    digits = mantissa_end - starts - has_dot - lead
+    exponent_digits = ends - at_e - 1 - after_e
+    if not ((digits >= 1) & (digits <= 15)).all() or not (
+            ((exponent_digits >= 1) & (exponent_digits <= 5)) | ~has_e).all():
+        return None
+    ints = parse_spaced(text.translate(_MANTISSAS, b"."), np.int64)
+    n_e = int(np.count_nonzero(has_e))
+    if ints is None or len(ints) != n + n_e:
+        return None
+    where = np.arange(n) + (np.cumsum(has_e) - has_e)
+    mantissas = ints[where]
+    power = -np.where(has_dot, mantissa_end - at_dot - 1, 0)
+    if n_e:
+        power[has_e] += ints[where[has_e] + 1]
+    if (np.abs(power) > 22).any():
+        return None
+    scale = _POWERS[np.abs(power)]
+    values = mantissas.astype(np.float64)
+    values = np.where(power >= 0, values * scale, values / scale)
+    zeros = np.flatnonzero(mantissas == 0)
+    if len(zeros):  # '-0.0' is negative zero
+        values[zeros[b[starts[zeros]] == 45]] = -0.0
+    return values
 
 
 def integer_tail(text: bytes) -> int | None:
@@ -206,7 +292,9 @@ def spaced_values(text: bytes) -> tuple[np.ndarray, np.ndarray] | None:
             values = _mixed_decimals(text, b, ints, k, starts)
             if values is not None:
                 return values, starts
-    values = parse_spaced(text, np.float64)
+    values = exact_decimals(text, b, starts)
+    if values is None:
+        values = parse_spaced(text, np.float64)
     if values is None or len(values) != len(starts):
         return None
     return values, starts

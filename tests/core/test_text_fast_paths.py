@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from xfile_core import XFileError, read_tree_bytes
 from xfile_core import text_lexer as TL
@@ -217,3 +219,44 @@ def test_rows_of_one_size_read_as_the_long_way_reads_them(monkeypatch, edit):
     assert fast == _long_way(monkeypatch, data)
     if edit[0] == b"":
         assert [row[4] for row in fast] == [5, 6, 18, 3, None]
+
+
+_NUMBER_PIECES = st.sampled_from(list("0123456789") * 3 + list(".eE+-"))
+_FINITE = st.floats(allow_nan=False, allow_infinity=False)
+_WRITTEN = st.one_of(
+    st.builds(lambda d, v: b"%.*f" % (d, v), st.integers(0, 12), st.floats(-1e9, 1e9)),
+    st.builds(lambda d, v: b"%.*E" % (d, v), st.integers(0, 16), _FINITE),
+    st.builds(lambda d, v: b"%.*g" % (d, v), st.integers(1, 17), _FINITE),
+    st.builds(lambda v: repr(v).encode(), _FINITE),
+    st.integers(-(10**17), 10**17).map(lambda v: b"%d" % v),
+    st.lists(_NUMBER_PIECES, min_size=1, max_size=7).map(lambda p: "".join(p).encode()),  # malformed too
+)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.lists(_WRITTEN, min_size=1, max_size=6))
+def test_exact_decimals_is_the_float_parse_or_declines(words):
+    """Mantissa and exponent as integers give the float parser's bits, or None (never another
+    value, never a number for what the float parser refuses)."""
+    text = b" ".join(words)
+    got = TN.exact_decimals(text)
+    try:
+        with TN.strict_numbers():
+            plain = TN.parse_spaced(text, np.float64)
+    except ValueError:
+        plain = None
+    if got is not None:
+        assert plain is not None and got.tobytes() == plain.tobytes(), text
+
+
+@pytest.mark.parametrize("text", [b"1.5E-03 -2.25e+02 7 -0.0E+00 .5 5. +.5e1 1.e5 -0",
+                                  b"2.901961E-01 1.00E+00"])
+def test_exact_decimals_reads_what_exporters_write(text):
+    got = TN.exact_decimals(text)
+    assert got is not None and got.tobytes() == np.fromstring(text, dtype=np.float64, sep=" ").tobytes()
+
+
+@pytest.mark.parametrize("text", [b"1.5.2", b"1e5e3", b"1-2", b"--1", b"1e", b"e5", b".", b"-", b"1.5e2.5",
+                                  b"1234567890123456", b"1e23", b"1e-23", b"1.5 x"])
+def test_exact_decimals_declines_what_it_cannot_read_exactly(text):
+    assert TN.exact_decimals(text) is None
