@@ -108,10 +108,22 @@ def _struct_numbers(value) -> list[float]:
 
 
 def _color(value, n: int) -> np.ndarray:
+    if isinstance(value, dict):  # a struct of numbers (ColorRGBA): one call, not one per member
+        try:
+            flat = np.array(list(value.values()), dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):  # not all scalars: the long way, its errors
+            pass
+        else:
+            if flat.ndim == 1:
+                return flat[:n]
     return np.asarray(_struct_numbers(value)[:n], dtype=np.float64)
 
 
 def _matrix(value) -> np.ndarray:
+    if isinstance(value, dict) and len(value) == 1:  # Matrix4x4: its one array
+        (only,) = value.values()
+        if isinstance(only, np.ndarray) and only.size == 16:
+            return np.array(only, dtype=np.float64).reshape(4, 4)
     return np.asarray(_struct_numbers(value), dtype=np.float64).reshape(4, 4)
 
 

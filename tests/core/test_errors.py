@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import struct
 
+import numpy as np
 import pytest
 
 from xfile_core import XFileError, read_bytes, read_file
@@ -185,3 +186,24 @@ def test_key_times_that_are_not_tick_counts(time):
         assert read_bytes(text).animation_sets[0].animations[0].keys[0].times.tolist() == [0]
     else:
         assert message in error_of(text)
+
+
+COLOR_RGB = b"template ColorRGB { <D3E16E81-7835-11CF-8F52-0040333594A3> array FLOAT rgb[3]; }\n"
+
+
+@pytest.mark.parametrize(("declaration", "specular"), [
+    (b"", [0.25, -0.0, 2.0]),  # the standard struct of three FLOATs
+    (COLOR_RGB, [0.25, -0.0, 2.0]),  # redeclared as an array: the same numbers, read the long way
+])
+def test_material_colors_and_matrices_read_alike_however_declared(declaration, specular):
+    text = HEADER + declaration + (
+        b"Material red { 1; 0.5; 0; 1;; 7; 0.25; -0.0; 2;; 0; 0; 0;; }\n"
+        b"Frame f { FrameTransformMatrix { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 3, -0.0, 5, 1;; } }"
+    )
+    scene = read_bytes(text)
+    material = scene.materials[0]
+    assert material.face_color.tolist() == [1.0, 0.5, 0.0, 1.0] and material.face_color.dtype == np.float64
+    assert material.specular_color.tolist() == specular and np.signbit(material.specular_color[1])
+    matrix = scene.frames[0].matrix
+    assert matrix.shape == (4, 4) and matrix.dtype == np.float64 and matrix[3].tolist() == [3, 0, 5, 1]
+    assert np.signbit(matrix[3, 1])
