@@ -24,7 +24,10 @@ from .text_numbers import SEPARATORS_TO_SPACE, integer_tail, run_arrays, spaced_
 
 # Space (NUL included: some writers pad with it) and comments to the end of the line, `//` or
 # `#`, which the format allows anywhere between tokens. Possessive: see the module docstring.
-_SKIP = rb"(?:[ \t\r\n\x00]++|//[^\r\n]*+|#[^\r\n]*+)*+"
+# Space first, outside the group: the common case (no comment) is one fast character loop,
+# not a repeated group.
+_SPACE = rb"[ \t\r\n\x00]*+"
+_SKIP = _SPACE + rb"(?:(?://|#)[^\r\n]*+" + _SPACE + rb")*+"
 _GUID_BODY = rb"([0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12})"
 _GUID = re.compile(rb"<\s*+" + _GUID_BODY + rb"\s*+>")
 # Names: ASCII identifiers, and other scripts' bytes (strings.py); each pattern that holds a
