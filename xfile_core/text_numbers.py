@@ -154,6 +154,8 @@ def exact_decimals(text: bytes, b: np.ndarray | None = None, starts: np.ndarray 
     what a float parser returns (Clinger's fast path). None for anything else, left to the
     float parser: other bytes, malformed numbers, longer mantissas, larger powers.
     """
+    if any(len(word) > 22 for word in text[:256].split()[:8]):
+        return None  # long numbers (%.17g) at the start: not worth the passes below
     if b is None:
         b = np.frombuffer(text, np.uint8)
     space = b == 32
