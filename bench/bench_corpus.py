@@ -36,6 +36,9 @@ error needs them; structs of numbers only (Material, colors) come from one slice
 are looked up through a per-file cache; repeated binary list headers are compared in growing
 windows. After that (ROOM.X 28 ms): the tokens and the numbers 35%, the parser's per-object
 Python 40%, decoding into the model 25%; Assimp needs 4-5 ms for the whole file.
+A second round (docs/benchmarks.md, 2026-12-23) joined runs up to 64 KB to the one parse,
+read other decimals and exponents as integers scaled exactly, and cut per-object steps in
+the parser and the decoder: all 26 files 1.16x -> 0.94x Assimp, ROOM.X 6.3x -> 5.0x.
 """
 
 from __future__ import annotations
