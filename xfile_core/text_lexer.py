@@ -20,11 +20,14 @@ import numpy as np
 from . import tokens as T
 from .errors import XFileError
 from .strings import NAME_BYTES, SINGLE_BYTE_NAME_BYTES, shift_jis_pairs
-from .text_numbers import SEPARATORS_TO_SPACE, integer_tail, run_arrays, spaced_values
+from .text_numbers import SEPARATORS_TO_SPACE, integer_tail, run_arrays, spaced_values, strict_numbers
 
 # Space (NUL included: some writers pad with it) and comments to the end of the line, `//` or
 # `#`, which the format allows anywhere between tokens. Possessive: see the module docstring.
-_SKIP = rb"(?:[ \t\r\n\x00]++|//[^\r\n]*+|#[^\r\n]*+)*+"
+# Space first, outside the group: the common case (no comment) is one fast character loop,
+# not a repeated group.
+_SPACE = rb"[ \t\r\n\x00]*+"
+_SKIP = _SPACE + rb"(?:(?://|#)[^\r\n]*+" + _SPACE + rb")*+"
 _GUID_BODY = rb"([0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12})"
 _GUID = re.compile(rb"<\s*+" + _GUID_BODY + rb"\s*+>")
 # Names: ASCII identifiers, and other scripts' bytes (strings.py); each pattern that holds a
@@ -153,7 +156,9 @@ def _long_run(data: bytes, pos: int) -> tuple[int, bytes] | None:
     return end, spaced
 
 
-_SMALL_RUN = 4096  # runs up to this many bytes are parsed together
+# Runs up to this many bytes (a small mesh's vertices or faces) join the short ones in one
+# parse; longer ones are parsed alone, so their spaced copies are freed at once.
+_JOINED_RUN = 65536
 
 
 def _bulk_tokens(data: bytes, start: int, words: dict, pairs: bool = True) -> tuple[list, dict] | None:
@@ -212,6 +217,10 @@ def _scan(data: bytes, start: int, pattern: re.Pattern, words: dict, tokens: lis
             if found is None:
                 return None
             end, spaced = found
+            if end - at <= _JOINED_RUN:
+                runs.append((len(tokens), at, end, None))
+                append(None)
+                return end
             parts = run_arrays(spaced, spaced=True)  # parsed now, so its copy is freed now
             if parts is None:
                 return None
@@ -232,8 +241,9 @@ def _scan(data: bytes, start: int, pattern: re.Pattern, words: dict, tokens: lis
 def _bulk_numbers(data: bytes, runs: list) -> tuple[dict, dict, list] | None:
     """The NUMBERS tokens of the runs; None if any fails.
 
-    Long runs (bulk arrays) are parsed one by one, as the token-by-token lexer does; the
-    short ones, one or a few per small object, are joined and parsed by one numpy call.
+    Long runs (bulk arrays over ``_JOINED_RUN`` bytes) are parsed one by one, as the
+    token-by-token lexer does; the others, one or a few per small object and a small mesh's
+    arrays, are joined and parsed by one numpy call.
     Gives where each run (and integer tail) ends, each run's token by its index, and the
     (index, token) of integer tails, which follow their runs' heads.
     """
@@ -289,6 +299,16 @@ def _small_runs(data: bytes, tokens: dict, runs: list, extra: list, run_ends: di
             tokens[index] = (T.NUMBERS, values[lo:hi], a)
             continue
         cut = int(np.searchsorted(starts, begins[r] + split))
+        if b - a > _LONG_RUN and cut < hi and np.abs(values[cut:hi]).max() >= 2.0**53:
+            # A longer run's integers as the run alone gives them: parsed as integers, exact.
+            parts = run_arrays(joined[begins[r] : begins[r] + b - a], spaced=True)
+            if parts is None:
+                return False
+            tokens[index] = (T.NUMBERS, parts[0][0], a)
+            if len(parts) == 2:
+                extra.append((index, (T.NUMBERS, parts[1][0], a + parts[1][1])))
+                run_ends[a + parts[1][1]] = b
+            continue
         tail = values[cut:hi].astype(np.int64)
         if cut == lo:
             tokens[index] = (T.NUMBERS, tail, a)
@@ -317,9 +337,15 @@ class TextLexer:
         self.special_numbers = 0  # count of 1.#QNAN0-style values read as 0
         self.pending: list[tuple] = []  # a run's integer tail, returned as the next token
         self._words: dict[bytes, tuple] = {}  # each distinct word's (kind, value), decoded once
-        found = _bulk_tokens(data, start, self._words, shift_jis) if bulk else None
+        found = None
+        if bulk:
+            with strict_numbers():  # set once for every run of the data, not per run
+                found = _bulk_tokens(data, start, self._words, shift_jis)
         self._tokens, self._run_ends = found if found is not None else (None, None)
         self._index = 0
+        if self._tokens is not None:
+            self._last = len(self._tokens) - 1
+            self.next = self._next_bulk
         self._line_ends: np.ndarray | None = None
 
     @property
@@ -340,15 +366,19 @@ class TextLexer:
         line_start = int(self._line_ends[line - 1]) + 1 if line else 0
         return line + 1, offset - line_start + 1
 
+    def _next_bulk(self) -> tuple:
+        """``next`` over the tokens found at once (bound as ``next`` when there are any)."""
+        i = self._index
+        tok = self._tokens[i]
+        if i < self._last:
+            self._index = i + 1
+        # the end of a run of numbers (for object names that are numbers), else the token's start
+        self.pos = self._run_ends[tok[2]] if tok[0] == T.NUMBERS else tok[2]
+        return tok
+
     def next(self) -> tuple:
         if self._tokens is not None:
-            i = self._index
-            if i < len(self._tokens) - 1:
-                self._index = i + 1
-            tok = self._tokens[i]
-            # the end of a run of numbers (for object names that are numbers), else the token's start
-            self.pos = self._run_ends[tok[2]] if tok[0] == T.NUMBERS else tok[2]
-            return tok
+            return self._next_bulk()
         if self.pending:
             return self.pending.pop()
         data = self.data

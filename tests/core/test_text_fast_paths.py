@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from xfile_core import XFileError, read_tree_bytes
 from xfile_core import text_lexer as TL
@@ -121,3 +123,140 @@ def test_fixed_point_is_bit_identical_to_float_parsing():
 @pytest.mark.parametrize("text", [b"1.5 2.25 ", b"1.500000 2.5 ", b"1.500000e3 ", b"1.500000 5. "])
 def test_fixed_point_refuses_what_it_cannot_read_exactly(text):
     assert TN.fixed_point(text) is None
+
+
+def _run_file(*runs: bytes) -> bytes:
+    return b"xof 0303txt 0032\n" + b"".join(b"Frame F%d {\n%s\n}\n" % (i, run) for i, run in enumerate(runs))
+
+
+def test_runs_of_a_small_mesh_join_the_one_parse(monkeypatch):
+    """Runs up to ``_JOINED_RUN`` bytes are parsed with the short ones, longer ones alone."""
+    vertices = b",\n".join(b"%d.250000;-0.500000;%d.125000;" % (i, -i) for i in range(200)) + b";"
+    faces = b",\n".join(b"3;%d,%d,%d;" % (i, i + 1, i + 2) for i in range(300)) + b";"
+    big = b",\n".join(b"%d.500000;1.000000;0.000000;" % i for i in range(3000)) + b";"
+    assert TL._LONG_RUN < len(vertices) <= TL._JOINED_RUN < len(big)
+    alone = []
+    real = TL.run_arrays
+    monkeypatch.setattr(TL, "run_arrays", lambda *a, **k: alone.append(1) or real(*a, **k))
+    tokens, _ = TL._bulk_tokens(_run_file(vertices, faces, big), 16, {})
+    assert len(alone) == 1  # only the run over _JOINED_RUN bytes
+    numbers = [t[1] for t in tokens if t[0] == TL.T.NUMBERS]
+    assert [a.dtype.kind for a in numbers] == ["f", "i", "f"]
+    assert numbers[0][:3].tolist() == [0.25, -0.5, 0.125] and numbers[1][:4].tolist() == [3, 0, 1, 2]
+
+
+def test_a_joined_run_keeps_its_large_integers_exact():
+    """Integers of 2**53 and more after a longer run's decimals are int64 as the run alone
+    gives them, not rounded through the floats of the joined parse."""
+    head = b" ".join(b"%d.500000;" % i for i in range(400))
+    huge = [2**53 + 1, 2**54 + 1, 2**60 + 3, 2**62 + 5, 2**53 + 7]
+    run = head + b" " + b", ".join(b"%d" % n for n in huge) + b";"
+    assert TL._LONG_RUN < len(run) <= TL._JOINED_RUN
+    data = _run_file(run)
+    fast = [t for t in TL._bulk_tokens(data, 16, {})[0] if t[0] == TL.T.NUMBERS]
+    lexer = TL.TextLexer(data, "t.x", 16, bulk=False)
+    slow = []
+    while (token := lexer.next())[0] != TL.T.EOF_:
+        if token[0] == TL.T.NUMBERS:
+            slow.append(token)
+    assert [(t[1].dtype.str, t[1].tobytes(), t[2]) for t in fast] == [
+        (t[1].dtype.str, t[1].tobytes(), t[2]) for t in slow]
+    assert fast[-1][1].tolist() == huge
+
+
+KEYS = b"""xof 0303txt 0032
+Frame b {}
+AnimationSet s { Animation { {b}
+  AnimationKey { 2; 3; 0;3;1.5,2,3;;, 10;3;4,5,6.25;;, 20;3;7,8,9;;; }
+  AnimationKey { 0; 2; 0;4;1,0,0,0;;, 5;4;0.5,0.5,0.5,0.5;;; }
+  AnimationKey { 4; 2; 0;16;1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1;;, 9;16;1,0,0,0,0,1,0,0,0,0,1,0,1,2,3,1;;; }
+} }
+Mesh m { 3; 0;0;0;, 1;0;0;, 0;1;0;; 2; 3;0,1,2;, 4;0,1,2,0;; }
+"""
+
+
+def _rows_of(doc) -> list:
+    out = []
+
+    def walk(obj):
+        for value in obj.members.values():
+            if isinstance(value, Rows):
+                out.append((value.template, value.flat.dtype.str, value.flat.tobytes(), value.starts.tolist(),
+                            value.width))
+        for child in obj.children:
+            if hasattr(child, "members"):
+                walk(child)
+
+    for obj in doc.objects:
+        walk(obj)
+    return out
+
+
+def _long_way(monkeypatch, data: bytes):
+    """``data`` read with the one-size rows fast path switched off."""
+    from xfile_core.parser import Parser
+    with monkeypatch.context() as m:
+        m.setattr(Parser, "_uniform_rows", lambda *args: None)
+        try:
+            return _rows_of(read_tree_bytes(data))
+        except XFileError as exc:
+            return str(exc)
+
+
+@pytest.mark.parametrize("edit", [
+    (b"", b""),  # keys of one size, faces of two sizes
+    (b"10;3;4,5,6.25;;", b"10;2;4,5;;"),  # a shorter key among them
+    (b"20;3;7,8,9;;;", b"20;3;7,8,9;;, 30;3;1,2,3;;;"),  # more keys than nKeys says
+    (b"3;0,1,2;,", b"1.#QNAN0;0,1,2;,"),  # a count that is not one
+    (b"2; 3;0,1,2;", b"3; 3;0,1,2;"),  # elements that run past the numbers
+])
+def test_rows_of_one_size_read_as_the_long_way_reads_them(monkeypatch, edit):
+    data = KEYS.replace(*edit)
+    try:
+        fast = _rows_of(read_tree_bytes(data))
+    except XFileError as exc:
+        fast = str(exc)
+    assert fast == _long_way(monkeypatch, data)
+    if edit[0] == b"":
+        assert [row[4] for row in fast] == [5, 6, 18, 3, None]
+
+
+_NUMBER_PIECES = st.sampled_from(list("0123456789") * 3 + list(".eE+-"))
+_FINITE = st.floats(allow_nan=False, allow_infinity=False)
+_WRITTEN = st.one_of(
+    st.builds(lambda d, v: b"%.*f" % (d, v), st.integers(0, 12), st.floats(-1e9, 1e9)),
+    st.builds(lambda d, v: b"%.*E" % (d, v), st.integers(0, 16), _FINITE),
+    st.builds(lambda d, v: b"%.*g" % (d, v), st.integers(1, 17), _FINITE),
+    st.builds(lambda v: repr(v).encode(), _FINITE),
+    st.integers(-(10**17), 10**17).map(lambda v: b"%d" % v),
+    st.lists(_NUMBER_PIECES, min_size=1, max_size=7).map(lambda p: "".join(p).encode()),  # malformed too
+)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.lists(_WRITTEN, min_size=1, max_size=6))
+def test_exact_decimals_is_the_float_parse_or_declines(words):
+    """Mantissa and exponent as integers give the float parser's bits, or None (never another
+    value, never a number for what the float parser refuses)."""
+    text = b" ".join(words)
+    got = TN.exact_decimals(text)
+    try:
+        with TN.strict_numbers():
+            plain = TN.parse_spaced(text, np.float64)
+    except ValueError:
+        plain = None
+    if got is not None:
+        assert plain is not None and got.tobytes() == plain.tobytes(), text
+
+
+@pytest.mark.parametrize("text", [b"1.5E-03 -2.25e+02 7 -0.0E+00 .5 5. +.5e1 1.e5 -0",
+                                  b"2.901961E-01 1.00E+00"])
+def test_exact_decimals_reads_what_exporters_write(text):
+    got = TN.exact_decimals(text)
+    assert got is not None and got.tobytes() == np.fromstring(text, dtype=np.float64, sep=" ").tobytes()
+
+
+@pytest.mark.parametrize("text", [b"1.5.2", b"1e5e3", b"1-2", b"--1", b"1e", b"e5", b".", b"-", b"1.5e2.5",
+                                  b"1234567890123456", b"1e23", b"1e-23", b"1.5 x"])
+def test_exact_decimals_declines_what_it_cannot_read_exactly(text):
+    assert TN.exact_decimals(text) is None
