@@ -196,7 +196,10 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
             # What it was writing is in the output's folder under temporary names with its pid.
             remove_leftovers(Path(task.dst).parent, pid)
             if state["stop"].is_set():
-                worker = None  # stopped by a Ctrl-C: the file is neither done nor failed
+                worker = None  # stopped by a Ctrl-C: the file is neither done nor failed...
+                if _written_in_this_run(task):  # ...unless its output was in place already
+                    out.put(Record(task.src, task.dst, "ok", warnings=[
+                        "finished as the batch was stopped; its other warnings were not received"]))
                 break
             what = (f"took longer than {timeout:g} s and its worker was stopped" if timed_out
                     else f"the worker converting it died ({reason})")
@@ -207,6 +210,15 @@ def _serve(tasks: queue.Queue, out: queue.Queue, verbose: bool, timeout: float |
         out.put(Record(**data))
     if worker is not None:
         worker.close()
+
+
+def _written_in_this_run(task: Task) -> bool:
+    """Whether the task's output is in place and this run wrote it (a worker stopped between
+    renaming the file into place and reporting it): outputs are renamed whole, never partly."""
+    try:
+        return os.stat(task.dst).st_mtime_ns >= task.since_ns > 0
+    except OSError:
+        return False
 
 
 def _pool_state() -> dict:

@@ -100,3 +100,33 @@ def test_ctrl_c_with_two_workers(repo_root, sample_x, xdir):
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
     assert again.returncode == 0, again.stderr
     assert again.stdout.strip().splitlines()[-1] == f"{6 - len(ok)} of 6 converted ({len(ok)} skipped)"
+
+
+def test_a_file_finished_as_ctrl_c_came_is_reported(repo_root, sample_x, xdir):
+    """A worker stopped after renaming its output into place but before reporting it: the file
+    is whole (outputs are renamed whole), so it is reported done, not left unnamed in the folder."""
+    from test_cli_batch import stand_in_blender
+
+    src = inputs(sample_x, xdir / "in", 3)
+    out = xdir / "out"
+    binary, env = stand_in_blender(xdir)
+    cmd = [sys.executable, str(repo_root / "scripts" / "x_convert.py"), "--blender", str(binary),
+           "--to", ".fbx", "--out-dir", str(out), str(src)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env={**os.environ, **env, "STAND_IN_MUTE_ON": "m1.x"})
+    first = ""
+    while not first.startswith("ok "):
+        first = proc.stdout.readline()
+        assert first, proc.stderr.read()
+    deadline = time.monotonic() + 120
+    while not (out / "m1.fbx").exists():  # written and renamed; its record is held back
+        assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGINT)
+    rest, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    ok = [first.strip()] + [ln for ln in rest.splitlines() if ln.startswith("ok ")]
+    assert ok == [f"ok {src / f'm{i}.x'} -> {out / f'm{i}.fbx'}" for i in (0, 1)]
+    assert [ln for ln in err.splitlines() if ln.startswith("interrupted")] == ["interrupted after 2 of 3"]
+    assert "finished as the batch was stopped" in err
+    assert sorted(p.name for p in out.iterdir()) == ["m0.fbx", "m1.fbx"]
