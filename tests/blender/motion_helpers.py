@@ -14,11 +14,7 @@ import math
 import bmesh
 import bpy
 import numpy as np
-
-
-def link(ob: bpy.types.Object) -> bpy.types.Object:
-    bpy.context.scene.collection.objects.link(ob)
-    return ob
+from test_export_common import link, world_points
 
 
 def cube(name: str, size: float = 1.0, loc=(0.0, 0.0, 0.0)) -> bpy.types.Object:
@@ -60,26 +56,12 @@ def at_frame(f: float) -> None:
     bpy.context.scene.frame_set(int(whole), subframe=float(f - whole))
 
 
-def mesh_points(ob: bpy.types.Object) -> np.ndarray:
-    """World points of the evaluated (deformed) mesh, vertex order kept."""
-    dg = bpy.context.evaluated_depsgraph_get()
-    ev = ob.evaluated_get(dg)
-    me = ev.to_mesh()
-    try:
-        co = np.empty(len(me.vertices) * 3, np.float32)
-        me.vertices.foreach_get("co", co)
-    finally:
-        ev.to_mesh_clear()
-    mw = np.array(ev.matrix_world)
-    return co.reshape(-1, 3).astype(np.float64) @ mw[:3, :3].T + mw[:3, 3]
-
-
 def sample(names, frames) -> dict:
     """{frame: {object name: (n, 3) world points}} of the named mesh objects."""
     out = {}
     for f in frames:
         at_frame(f)
-        out[f] = {n: mesh_points(bpy.data.objects[n]) for n in names}
+        out[f] = {n: world_points(bpy.data.objects[n]) for n in names}
     return out
 
 

@@ -178,9 +178,8 @@ def rot(x: float = 0.0, y: float = 0.0, z: float = 0.0):
     return (math.radians(x), math.radians(y), math.radians(z))
 
 
-def deformed_world(ob: bpy.types.Object, decimals: int = 5) -> np.ndarray:
-    """Distinct world points of the evaluated (deformed) mesh, rounded to ``decimals`` and
-    sorted: a flat cube comes back with its corners split into 24 vertices."""
+def world_points(ob: bpy.types.Object) -> np.ndarray:
+    """World points of the evaluated (deformed) mesh, vertex order kept."""
     dg = bpy.context.evaluated_depsgraph_get()
     ob_eval = ob.evaluated_get(dg)
     me = ob_eval.to_mesh()
@@ -190,5 +189,10 @@ def deformed_world(ob: bpy.types.Object, decimals: int = 5) -> np.ndarray:
     finally:
         ob_eval.to_mesh_clear()
     mw = np.array(ob_eval.matrix_world)
-    w = co.reshape(-1, 3).astype(np.float64) @ mw[:3, :3].T + mw[:3, 3]
-    return np.unique(np.round(w, decimals), axis=0)
+    return co.reshape(-1, 3).astype(np.float64) @ mw[:3, :3].T + mw[:3, 3]
+
+
+def deformed_world(ob: bpy.types.Object, decimals: int = 5) -> np.ndarray:
+    """Distinct world points of the evaluated (deformed) mesh, rounded to ``decimals`` and
+    sorted: a flat cube comes back with its corners split into 24 vertices."""
+    return np.unique(np.round(world_points(ob), decimals), axis=0)

@@ -46,25 +46,26 @@ def _incremental(data: bytes):
         TL._bulk_tokens = saved
 
 
+def _member_values(doc):
+    """Every member value of every data object of ``doc``, depth first."""
+    stack = list(reversed(doc.objects))
+    while stack:
+        obj = stack.pop()
+        yield from obj.members.values()
+        stack.extend(reversed([c for c in obj.children if hasattr(c, "members")]))
+
+
 def _values(doc) -> list:
     out = []
-
-    def walk(obj):
-        for value in obj.members.values():
-            if isinstance(value, Rows):
-                out.append((value.flat.dtype.str, value.flat.tobytes(), value.starts.tolist()))
-            elif isinstance(value, np.ndarray):
-                out.append((value.dtype.str, value.tobytes()))
-            elif isinstance(value, dict):
-                out.append(sorted(value))
-            else:
-                out.append(np.float64(value).tobytes() if isinstance(value, float) else value)
-        for child in obj.children:
-            if hasattr(child, "members"):
-                walk(child)
-
-    for obj in doc.objects:
-        walk(obj)
+    for value in _member_values(doc):
+        if isinstance(value, Rows):
+            out.append((value.flat.dtype.str, value.flat.tobytes(), value.starts.tolist()))
+        elif isinstance(value, np.ndarray):
+            out.append((value.dtype.str, value.tobytes()))
+        elif isinstance(value, dict):
+            out.append(sorted(value))
+        else:
+            out.append(np.float64(value).tobytes() if isinstance(value, float) else value)
     return out
 
 
@@ -176,20 +177,8 @@ Mesh m { 3; 0;0;0;, 1;0;0;, 0;1;0;; 2; 3;0,1,2;, 4;0,1,2,0;; }
 
 
 def _rows_of(doc) -> list:
-    out = []
-
-    def walk(obj):
-        for value in obj.members.values():
-            if isinstance(value, Rows):
-                out.append((value.template, value.flat.dtype.str, value.flat.tobytes(), value.starts.tolist(),
-                            value.width))
-        for child in obj.children:
-            if hasattr(child, "members"):
-                walk(child)
-
-    for obj in doc.objects:
-        walk(obj)
-    return out
+    return [(v.template, v.flat.dtype.str, v.flat.tobytes(), v.starts.tolist(), v.width)
+            for v in _member_values(doc) if isinstance(v, Rows)]
 
 
 def _long_way(monkeypatch, data: bytes):
