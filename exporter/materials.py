@@ -42,6 +42,7 @@ import numpy as np
 from bpy_extras.node_shader_utils import PrincipledBSDFWrapper
 
 from ..common import contract, image_files, materials_math
+from ..common.texture_search import split_texture_filename
 from ..common.write_policy import REPLACE, SAME, TAKEN, WritePolicy, free_name, same_bytes, same_file
 from ..xfile_core.model import EffectInstance, EffectParam, Material
 from .names import NameTable, full_name
@@ -245,22 +246,12 @@ class MaterialTable:
         return rel.replace("\\", "/")
 
 
-_SPHERE_EXTENSIONS = (".sph", ".spa")
-
-
 def _split_kept(raw) -> tuple[str | None, str | None]:
     """(colour part, sphere-map part) of the importer's kept TextureFilename string, as it splits it."""
     if not isinstance(raw, str) or not raw:
         return None, None
-    color = sphere = None
-    for part in (p.strip() for p in raw.split("*")):
-        if not part:
-            continue
-        if part.lower().endswith(_SPHERE_EXTENSIONS):
-            sphere = sphere or part
-        else:
-            color = color or part
-    return color, sphere
+    ref = split_texture_filename(raw)
+    return ref.color, ref.sphere
 
 
 def file_alpha(mat: bpy.types.Material, alpha: float) -> float:
