@@ -152,7 +152,7 @@ def _warn_scale_change(build: SceneBuild) -> None:
     imported = build.context.scene.get(contract.IMPORT_SCALE) if build.context.scene else None
     if not isinstance(imported, (int, float)) or imported <= 0:
         return
-    factor = build.scale / float(imported)
+    factor = build.scale * float(imported)  # file -> Blender at import, Blender -> file now
     if abs(factor - 1.0) <= 1e-6:
         return
     line = (f"the scene was imported from .x at Scale {float(imported):g} and is exported at Scale "

@@ -97,6 +97,13 @@ def test_a_scene_imported_from_x_keeps_its_size_with_every_target(addon, clean_s
     op.target = "IRRLICHT"
     addon.ui.operators._apply_target(op, bpy.context)
     assert op.global_scale == pytest.approx(10.0)  # back to the file's units from Scale 0.1
+    exporter, targets = mod(addon, "exporter"), mod(addon, "exporter.targets")
+    result = exporter.export_file(bpy.context, str(xdir / "tenth.x"), targets.options_for("IRRLICHT", 0.1))
+    assert not any("Scale" in w for w in result.warnings)
+    assert xfile_core.read_file(xdir / "tenth.x").all_meshes()[0].positions[:, 0].max() == pytest.approx(17.7)
+    result = exporter.export_file(bpy.context, str(xdir / "tenth.x"), targets.options_for("D3DX"))
+    assert any("imported from .x at Scale 0.1 and is exported at Scale 1: what came from that file is "
+               "written 0.1 times its size" in w for w in result.warnings)
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.import_scene.directx_x(filepath=str(path))
     addon.ui.operators._apply_target(op, bpy.context)
