@@ -18,7 +18,6 @@ from pathlib import Path
 
 import bpy
 
-from ..common.contract import IMPORT_SCALE
 from ..common.file_checks import check_start, not_regular
 from ..common.write_policy import WritePolicy
 from . import interrupt
@@ -260,12 +259,12 @@ def _save(dst: Path, fmt: str, float_size: int, export_kw: dict, target: str = "
     policy = policy or WritePolicy()
     if ext == X_EXT:
         from ..exporter import export_file
-        from ..exporter.targets import options_for
+        from ..exporter.targets import imported_scale, options_for
 
         # The target's options, with the encoding, texture paths and animation flags asked for.
-        imported = bpy.context.scene.get(IMPORT_SCALE)  # a .x input: written back at its size
-        options = options_for(target, imported if isinstance(imported, (int, float)) else None,
-                              format=fmt, float_size=float_size, path_mode=path_mode, **export_kw)
+        # A .x input is written back at its own size.
+        options = options_for(target, imported_scale(bpy.context.scene), format=fmt, float_size=float_size,
+                              path_mode=path_mode, **export_kw)
         result = export_file(bpy.context, str(dst), options, policy)
         counts = {k: getattr(result, k) for k in ("frames", "meshes", "vertices", "faces", "materials")}
         return list(result.warnings), list(result.infos), counts

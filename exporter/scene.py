@@ -33,7 +33,7 @@ import bpy
 import numpy as np
 
 from ..blender import compat
-from ..common import axes, contract
+from ..common import axes
 from ..common.write_policy import WritePolicy
 from ..xfile_core.errors import XFileError
 from ..xfile_core.model import Frame, MaterialList, Mesh, Scene
@@ -45,6 +45,7 @@ from .materials import MaterialTable
 from .names import NameTable, full_name, name_rule
 from .options import ExportOptions
 from .realize import Realizer
+from .targets import imported_scale
 
 
 @dataclass
@@ -149,13 +150,13 @@ def _warn_scale_change(build: SceneBuild) -> None:
     """Say when a scene imported from .x is written at another size than its file's: the
     Irrlicht / Luanti target writes at Scale 10 (for models made at one Blender unit a node),
     which makes a Luanti model imported as it is ten times its size."""
-    imported = build.context.scene.get(contract.IMPORT_SCALE) if build.context.scene else None
-    if not isinstance(imported, (int, float)) or imported <= 0:
+    imported = imported_scale(build.context.scene)
+    if imported is None:
         return
-    factor = build.scale * float(imported)  # file -> Blender at import, Blender -> file now
+    factor = build.scale * imported  # file -> Blender at import, Blender -> file now
     if abs(factor - 1.0) <= 1e-6:
         return
-    line = (f"the scene was imported from .x at Scale {float(imported):g} and is exported at Scale "
+    line = (f"the scene was imported from .x at Scale {imported:g} and is exported at Scale "
             f"{build.scale:g}: what came from that file is written {factor:g} times its size")
     if build.options.target == "IRRLICHT":
         line += (" (this target's Scale 10 is for models made at 1 Blender unit a node; a Luanti "

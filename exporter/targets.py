@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+from ..common.contract import IMPORT_SCALE
 from .options import ExportOptions
 
 
@@ -63,6 +64,13 @@ BY_KEY = {t.key: t for t in TARGETS}
 CONTROLLED: tuple[str, ...] = ("format", "float_size", "global_scale", "triangulate", "path_mode",
                                "export_skin", "max_bone_weights", "export_animation", "instance_meshes",
                                "time_base", "text_encoding", "one_timeline")
+
+
+def imported_scale(scene) -> float | None:
+    """The Scale the scene's first ``.x`` file was imported at (any mapping with ``get``: a
+    Blender scene), or None when it came from no ``.x`` file."""
+    value = scene.get(IMPORT_SCALE) if scene is not None else None
+    return float(value) if isinstance(value, (int, float)) and value > 0 else None
 
 
 def target_values(key: str, imported_scale: float | None = None) -> dict[str, object]:

@@ -164,12 +164,9 @@ def _target_items():
 def _apply_target(op, context) -> None:
     """Set the options the chosen target controls; the user can still change each afterwards.
     A scene imported from .x keeps its file's size (exporter/targets.py)."""
-    from ..common.contract import IMPORT_SCALE
-    from ..exporter.targets import target_values
+    from ..exporter.targets import imported_scale, target_values
 
-    scene = getattr(context, "scene", None)
-    imported = scene.get(IMPORT_SCALE) if scene is not None else None
-    imported = float(imported) if isinstance(imported, (int, float)) else None
+    imported = imported_scale(getattr(context, "scene", None))
     for name, value in target_values(op.target, imported).items():
         setattr(op, name, str(value) if isinstance(getattr(op, name), str) else value)
 
