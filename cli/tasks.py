@@ -4,12 +4,13 @@
 from __future__ import annotations
 
 from .convert import convert_task
-from .library.asset import build_asset
 from .plan import Record, Task
 
 
 def run_task(task: Task, verbose: bool = False) -> Record:
     """The record of one task; never raises for a bad file."""
     if task.asset:
+        from .library.asset import build_asset  # the library's modules load only when building one
+
         return build_asset(task, verbose)
     return convert_task(task, verbose)
