@@ -28,6 +28,8 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
+from ..common import axes
+
 SIZE = 256
 SAMPLES = 8
 MARGIN = 0.15  # of the camera's distance, added around the fitted model
@@ -53,7 +55,7 @@ def evaluated_points(objects: Iterable[bpy.types.Object], depsgraph) -> np.ndarr
         co = np.empty(n * 3, np.float32)
         me.vertices.foreach_get("co", co)
         m = np.array(ev.matrix_world, np.float64)
-        out.append(co.reshape(n, 3) @ m[:3, :3].T + m[:3, 3])
+        out.append(axes.apply_linear(co.reshape(n, 3).astype(np.float64), m[:3, :3]) + m[:3, 3])
     if not out:
         return np.empty((0, 3), np.float64)
     pts = np.concatenate(out)

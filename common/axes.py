@@ -33,6 +33,17 @@ def conversion(axis_forward: str = "-Z", axis_up: str = "Y") -> np.ndarray:
     return axis_conversion(axis_forward, axis_up) @ _MIRROR_Z
 
 
+def apply_linear(rows: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``rows @ m.T`` for (n, 3) rows and a 3x3 ``m``, by einsum rather than ``@``.
+
+    numpy hands a (n, 3) x (3, 3) product to BLAS: with some builds (the bpy 4.2 wheel's) it
+    costs 0.1 s for 500k float32 rows where einsum takes 0.01 s, and OpenBLAS runs a large one
+    on all its threads, which then spin for milliseconds after each call (a fifth of the CPU
+    time of the real-file import benchmark went there). The values are the product's (bit for
+    bit for the axis conversions, signed permutations times a scale)."""
+    return np.einsum("ij,kj->ik", rows, m)
+
+
 def flips_winding(conv: np.ndarray) -> bool:
     """True when the conversion is a mirror, so polygons must reverse their corners."""
     return bool(np.linalg.det(conv) < 0)

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..common import axes
 from ..xfile_core.model import (
     DeclData,
     FaceList,
@@ -305,7 +306,7 @@ def gather_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> M
     # float32 all through: Blender's data is float32, so float64 would add bytes, not precision.
     pts = np.asarray(points, dtype=np.float32)
     split = len(origin) > len(a.positions)
-    positions = _transform(np.take(a.positions, origin, axis=0) if split else a.positions, pts)
+    positions = axes.apply_linear(np.take(a.positions, origin, axis=0) if split else a.positions, pts)
     faces = FaceList(a.face_sizes, _face_indices(a, corner_fv, flip))
     mesh = Mesh(name=name, positions=positions, faces=faces)
 
@@ -322,7 +323,7 @@ def gather_mesh(a: CornerArrays, name: str, points: np.ndarray, flip: bool) -> M
         # inverse transpose, so unit normals stay unit.
         p64 = np.asarray(points, dtype=np.float64)
         rot = p64 / np.cbrt(abs(np.linalg.det(p64)))
-        n = _transform(n, rot.astype(np.float32))
+        n = axes.apply_linear(n, rot.astype(np.float32))
         # The normal face list is the position face list: one normal per file vertex.
         mesh.normals = MeshNormals(n, faces)
 
@@ -362,15 +363,6 @@ def _per_file_vertex(values: np.ndarray, per_corner: bool, src: np.ndarray, orig
     if not all_used:
         col[~used] = 1.0
     return col
-
-
-def _transform(rows: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """``rows @ m.T`` for (n, 3) rows and a 3x3 ``m``.
-
-    einsum, not ``@``: with some BLAS builds (the bpy 4.2 wheel's numpy) a (n, 3) x (3, 3)
-    float32 product costs 0.1 s for 500k rows, einsum 0.01 s.
-    """
-    return np.einsum("ij,kj->ik", rows, m)
 
 
 def _face_indices(a: CornerArrays, corner_fv: np.ndarray, flip: bool) -> np.ndarray:

@@ -121,11 +121,11 @@ class ImportBuild:
     def blender_points(self, points: np.ndarray) -> np.ndarray:
         """File points (n, 3) in Blender space with the global scale, as float32."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        return (pts @ self.conv_scaled.T).astype(np.float32)
+        return axes.apply_linear(pts, self.conv_scaled).astype(np.float32)
 
     def blender_directions(self, vectors: np.ndarray) -> np.ndarray:
         """File directions (n, 3) in Blender space, normalized (zero stays zero), as float32."""
-        v = np.asarray(vectors, dtype=np.float64).reshape(-1, 3) @ self.conv.T
+        v = axes.apply_linear(np.asarray(vectors, dtype=np.float64).reshape(-1, 3), self.conv)
         length = np.sqrt(np.einsum("ij,ij->i", v, v))
         np.divide(v, length[:, None], out=v, where=length[:, None] > 0)
         return v.astype(np.float32)
