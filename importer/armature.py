@@ -347,23 +347,26 @@ def _parent_to_bones(build: ImportBuild, results: list[ArmatureResult]) -> None:
     if not pending:
         return
     build.context.view_layer.update()
-    cv = build.blender_matrix
-    worlds = [np.array(ob.matrix_world) for ob, _ in pending]
-    for (ob, frame), world in zip(pending, worlds, strict=True):
-        res = owner[id(frame)]
-        name = res.bone_names[id(frame)]
-        _left, right = res.basis_factors[id(frame)]
-        # A BONE parent is the pose matrix moved to the tail; the file's parent frame is
-        # cv(WorldRel) = Pose · right⁻¹, so the parent inverse undoes both.
-        tail = np.eye(4)
-        tail[1, 3] = res.object.data.bones[name].length
-        ob.parent = res.object
+    worlds = np.array([ob.matrix_world for ob, _ in pending])
+    names = [owner[id(frame)].bone_names[id(frame)] for _, frame in pending]
+    # A BONE parent is the pose matrix moved to the tail; the file's parent frame is
+    # cv(WorldRel) = Pose · right⁻¹, so the parent inverse undoes both. At the file's pose the
+    # bone frame's world is cv(file world): the basis is the rest. All inverses in one call.
+    tails = np.tile(np.eye(4), (len(pending), 1, 1))
+    tails[:, 1, 3] = [owner[id(frame)].object.data.bones[name].length
+                      for (_, frame), name in zip(pending, names, strict=True)]
+    rights = np.array([owner[id(frame)].basis_factors[id(frame)][1] for _, frame in pending])
+    frame_worlds = build.blender_matrix(np.array([build.file_world_matrix(frame) for _, frame in pending]))
+    inverses = affine_inverse(np.concatenate([tails, rights, frame_worlds]))
+    k = len(pending)
+    parent_inverses = inverses[:k] @ inverses[k:2 * k]
+    bases = inverses[2 * k:] @ worlds
+    for i, ((ob, frame), name) in enumerate(zip(pending, names, strict=True)):
+        ob.parent = owner[id(frame)].object
         ob.parent_type = "BONE"
         ob.parent_bone = name
-        ob.matrix_parent_inverse = Matrix((affine_inverse(tail) @ affine_inverse(right)).tolist())
-        # At the file's pose the bone frame's world is cv(file world): the basis is the rest.
-        frame_world = cv(build.file_world_matrix(frame))
-        ob.matrix_basis = Matrix((affine_inverse(frame_world) @ world).tolist())
+        ob.matrix_parent_inverse = Matrix(parent_inverses[i].tolist())
+        ob.matrix_basis = Matrix(bases[i].tolist())
 
 
 def build_armatures(build: ImportBuild, plans: list[SkeletonPlan]) -> list[ArmatureResult]:

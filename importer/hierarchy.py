@@ -50,7 +50,9 @@ def _set_local(build: ImportBuild, ob: bpy.types.Object, blender_matrix: np.ndar
     # held exactly, so say so rather than silently moving vertices.
     got = np.array(ob.matrix_basis, dtype=np.float64)
     tol = 1e-5 * max(1.0, float(np.abs(blender_matrix).max()))
-    if not np.allclose(got, blender_matrix, rtol=1e-4, atol=tol):
+    # np.allclose's test written out: the same answer for finite matrices (the finite pass
+    # has replaced the others), at a tenth of its cost per object.
+    if not (np.abs(got - blender_matrix) <= tol + 1e-4 * np.abs(blender_matrix)).all():
         build.warn(f"frame '{ob.name}' has a sheared or non-affine matrix, which a Blender object "
                    "cannot hold; its nearest location/rotation/scale is used")
 
