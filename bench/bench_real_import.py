@@ -6,10 +6,12 @@
 Every corpus file over --min-kb is imported through our operator (``import_scene.directx_x``,
 default options) into an empty scene; Blender exports that scene to FBX and to glTF (GLB), and
 those files are imported by Blender's C++ FBX importer (``wm.fbx_import``, 5.0+) and its
-glTF importer. Each import is timed in CPU seconds (``process_time``, best of --repeat, each
-into an empty scene): the machine is shared and wall clocks swing by 2x while CPU time stays
-put. CPU time counts every thread of the process (Blender's workers and numpy's too), so the
-wall seconds of the fastest run are printed beside it; the goals are judged on CPU time.
+glTF importer (a file of several AnimationSets goes to FBX with every action as an AnimStack
+of its own, as glTF carries them; see FBX_EXPORT_SETS). Each import is timed in CPU seconds
+(``process_time``, best of --repeat, each into an empty scene): the machine is shared and wall
+clocks swing by 2x while CPU time stays put. CPU time counts every thread of the process
+(Blender's workers and numpy's too), so the wall seconds of the fastest run are printed beside
+it; the goals are judged on CPU time.
 
 Real files are many small objects, one material each and hundreds of short animation
 channels, where the synthetic benchmarks measure a few bulk arrays. Goals: our total at most
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import os
 import sys
 import tempfile
@@ -39,6 +42,17 @@ from bench_corpus import DEFAULT_CORPUS, corpus_files
 
 FBX_EXPORT = dict(add_leaf_bones=False, bake_anim=True, bake_anim_use_nla_strips=False,
                   bake_anim_use_all_actions=False, bake_anim_simplify_factor=0.0)
+# A file of several AnimationSets imports as several actions: the FBX then holds each as an
+# AnimStack of its own, or it would carry only the set that plays (a third of Testwuson.X's
+# keys). With one set the scene's animation is the same scene (all actions would make one
+# action per object instead).
+FBX_EXPORT_SETS = dict(FBX_EXPORT, bake_anim_use_all_actions=True)
+
+
+def imported_sets(set_key: str) -> int:
+    """How many AnimationSets the last import of ours made actions of (``set_key``: the action
+    property that holds a set's place, contract.SET_INDEX)."""
+    return len({a[set_key] for a in bpy.data.actions if set_key in a})
 
 
 @contextlib.contextmanager
@@ -79,13 +93,15 @@ def import_ours(path: Path) -> None:
         raise RuntimeError(f"{path.name}: import returned {result}")
 
 
-def measure(path: Path, tmp: Path, repeat: int, notes: list[str]) -> dict[str, tuple[float, float] | None]:
+def measure(path: Path, tmp: Path, repeat: int, notes: list[str],
+            set_key: str) -> dict[str, tuple[float, float] | None]:
     """{"x", "fbx", "gltf": (cpu, wall) or None} for one file."""
     out: dict[str, tuple[float, float] | None] = {"x": best_cpu(lambda: import_ours(path), repeat)}
     fbx, glb = tmp / (path.stem + ".fbx"), tmp / (path.stem + ".glb")
     # The scene the last timed run left is the one the other formats get.
+    sets = imported_sets(set_key)
     try:
-        runs.export_fbx(fbx, **FBX_EXPORT)
+        runs.export_fbx(fbx, **(FBX_EXPORT_SETS if sets > 1 else FBX_EXPORT))
     except RuntimeError as exc:
         notes.append(f"{path.name}: FBX export failed: {exc}")
     try:
@@ -94,6 +110,9 @@ def measure(path: Path, tmp: Path, repeat: int, notes: list[str]) -> dict[str, t
         notes.append(f"{path.name}: glTF export failed: {exc}")
     cpp = runs.has_cpp_fbx_importer()
     out["fbx"] = best_cpu(lambda: runs.import_fbx_cpp(fbx), repeat) if cpp and fbx.exists() else None
+    if sets > 1 and out["fbx"]:
+        notes.append(f"{path.name}: {sets} AnimationSets, {len(bpy.data.actions)} actions after the "
+                     "FBX import (every set as an AnimStack)")
     out["gltf"] = best_cpu(lambda: runs.import_gltf(glb), repeat) if glb.exists() else None
     return out
 
@@ -146,13 +165,14 @@ def main(argv: list[str]) -> int:
     print(f"{'file':28} {'KB':>5} {'x':>8} {'fbx C++':>8} {'gltf':>8} {'/fbx':>6} {'/gltf':>6}"
           f" {'x wall':>8} {'fbx wall':>8}")
     rows: dict[str, dict] = {}
-    with runs.dev_extension_enabled(), tempfile.TemporaryDirectory() as tmp:
+    with runs.dev_extension_enabled() as ext, tempfile.TemporaryDirectory() as tmp:
+        set_key = importlib.import_module(ext.package + ".common.contract").SET_INDEX
         with quiet():
             runs.best_of(lambda: import_ours(files[-1]), 1)  # warm-up: first-use costs of every pass
         for path in files:
             notes: list[str] = []
             with quiet():
-                row = measure(path, Path(tmp), args.repeat, notes)
+                row = measure(path, Path(tmp), args.repeat, notes, set_key)
             for note in notes:
                 print(f"  ({note})")
             rows[path.name] = row

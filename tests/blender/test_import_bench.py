@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import bpy
+import pytest
 
 # Blender's C++ FBX importer, wm.fbx_import, came with 4.5: 5.0 has it, 4.2 does not.
 HAS_CPP_FBX = bpy.app.version >= (4, 5, 0)
@@ -64,3 +65,16 @@ def test_real_file_benchmark_runs_on_one_corpus_file(repo_root, corpus_dir):
     assert re.search(r"^  target faster than glTF on [01] of 1 files.*: (met|MISSED)$", out, re.M), out
     assert bool(re.search(r"^  target total .* \(goal <= 1\.0x\): (met|MISSED)$", out, re.M)) is HAS_CPP_FBX
     assert "Primitives created" not in out and "FBX import of" not in out
+
+
+@pytest.mark.skipif(not HAS_CPP_FBX, reason="the C++ FBX importer came with 4.5")
+def test_real_file_benchmark_gives_fbx_every_animation_set(repo_root, corpus_dir):
+    # Testwuson.X has three AnimationSets: the FBX the C++ importer reads holds all three (the
+    # scene's animation alone would be the set that plays, a third of the keys).
+    proc = subprocess.run(
+        [sys.executable, str(repo_root / "bench" / "bench_real_import.py"), "--corpus", str(corpus_dir),
+         "--only", "Testwuson.X", "--repeat", "1"],
+        capture_output=True, text=True, timeout=300, cwd=repo_root)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "(Testwuson.X: 3 AnimationSets, 3 actions after the FBX import (every set as an AnimStack))" \
+        in proc.stdout, proc.stdout
