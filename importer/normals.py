@@ -157,13 +157,16 @@ def _try_flags(me: bpy.types.Mesh, corner_vert: np.ndarray, loop_start: np.ndarr
     key = edges * max(n_verts, 1) + corner_vert.astype(np.int64)[corners]
     order = np.argsort(key, kind="stable")
     ks, cs = key[order], corners[order]
-    same = ks[1:] == ks[:-1]
-    # Corners of flat faces need no sharp edge (a flat face is a fan of its own).
+    # Neighbours in that order with one key: two corners at one end of one edge. Their normals
+    # are compared only there, and only where both faces are smooth (a flat face is a fan of
+    # its own and needs no sharp edge): the gathers of the normals are the cost of this test.
+    pair = np.flatnonzero(ks[1:] == ks[:-1])
     smooth_corner = ~flat[face_of]
-    split = same & ~_agree(target[cs[1:]], target[cs[:-1]]) & smooth_corner[cs[1:]] & smooth_corner[cs[:-1]]
+    pair = pair[smooth_corner[cs[pair]] & smooth_corner[cs[pair + 1]]]
+    split = pair[~_agree(target[cs[pair + 1]], target[cs[pair]])]
     n_edges = len(me.edges)
     sharp = np.zeros(n_edges, dtype=bool)
-    sharp[edges[order[1:][split]]] = True
+    sharp[edges[order[split + 1]]] = True
 
     if not flat.any() and not sharp.any():
         return False  # no flags, and not all smooth (checked above): Blender's normals differ
