@@ -704,6 +704,7 @@ def _write_set(p: _Pass, aset, set_index: int, tracks: dict[int, _Track], playin
     set_name = aset.name or "Action"
     made = 0
     shared = None
+    held: dict[int, tuple[bpy.types.Action, list[_Track]]] = {}  # each action's tracks
     for k, track in enumerate(tracks.values()):
         if compat.HAS_SLOTTED_ACTIONS and shared is not None:
             act = shared
@@ -717,7 +718,7 @@ def _write_set(p: _Pass, aset, set_index: int, tracks: dict[int, _Track], playin
             remember_time_base(act, aset, p.base, 1.0 / p.rate, build.scene.ticks_per_second, set_index)
             if k == 0:  # one action per set holds the set's own objects
                 custom_data.keep_set_data(build, act, aset.extras, set_name)
-        remember_keys(act, track)
+        held.setdefault(act.as_pointer(), (act, []))[1].append(track)
         custom_data.keep_animation_data(build, act, track.extras, set_name)
         new_fcurve, slot = compat.action_fcurves(act, track.idb)
         _write_track(new_fcurve, track)
@@ -726,6 +727,8 @@ def _write_set(p: _Pass, aset, set_index: int, tracks: dict[int, _Track], playin
         else:
             compat.stash_in_nla(track.idb, act, slot, mute=True)
             compat.assign_action(track.idb, None)
+    for act, act_tracks in held.values():
+        remember_keys(act, act_tracks)
     return made
 
 
@@ -789,16 +792,17 @@ def remember_time_base(act: bpy.types.Action, aset, base: timebase.KeyTimeUnit, 
                                           else float(file_tps))
 
 
-def remember_keys(act: bpy.types.Action, track: _Track) -> None:
-    """Add the track's key types and AnimationOptions to the action's (one action may hold
-    several IDs' slots)."""
-    keys = dict(act.get(contract.KEYS, {}))
-    keys.update(track.keys)
+def remember_keys(act: bpy.types.Action, tracks: list[_Track]) -> None:
+    """Keep the key types and AnimationOptions of the action's tracks (one action may hold
+    several IDs' slots), written once: rewriting the property per track grew quadratically."""
+    keys: dict[str, str] = {}
+    options: dict[str, list[int]] = {}
+    for track in tracks:
+        keys.update(track.keys)
+        options.update(track.options)
     act[contract.KEYS] = keys
-    if track.options:
-        opts = {k: list(v) for k, v in act.get(contract.ANIMATION_OPTIONS, {}).items()}
-        opts.update(track.options)
-        act[contract.ANIMATION_OPTIONS] = opts
+    if options:
+        act[contract.ANIMATION_OPTIONS] = options
 
 
 def set_action_range(act: bpy.types.Action, start: float, end: float) -> None:
