@@ -38,7 +38,7 @@ def apply_linear(rows: np.ndarray, m: np.ndarray) -> np.ndarray:
 
     numpy hands a (n, 3) x (3, 3) product to BLAS: with some builds (the bpy 4.2 wheel's) it
     costs 0.1 s for 500k float32 rows where einsum takes 0.01 s, and OpenBLAS runs a large one
-    on all its threads, which then spin for milliseconds after each call (a fifth of the CPU
+    on all its threads, which then spin for milliseconds after each call (about 7% of the CPU
     time of the real-file import benchmark went there). The values are the product's (bit for
     bit for the axis conversions, signed permutations times a scale)."""
     return np.einsum("ij,kj->ik", rows, m)
