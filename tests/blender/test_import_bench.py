@@ -49,15 +49,20 @@ def test_import_benchmark_runs_tiny(repo_root, tmp_path):
     assert re.search(rf"^  target 2000: x bin faster than {re.escape(others)}: (met|MISSED)$", out, re.M), out
 
 
+def _real_file_bench(repo_root, corpus_dir, name: str) -> str:
+    """bench_real_import.py on one corpus file, once; its standard output."""
+    proc = subprocess.run(
+        [sys.executable, str(repo_root / "bench" / "bench_real_import.py"), "--corpus", str(corpus_dir),
+         "--only", name, "--repeat", "1"],
+        capture_output=True, text=True, timeout=300, cwd=repo_root)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
 def test_real_file_benchmark_runs_on_one_corpus_file(repo_root, corpus_dir):
     # The real-file comparison (bench_real_import.py) on one small corpus file: the table row,
     # the total and the goals print, and Blender's own output stays out of the table.
-    proc = subprocess.run(
-        [sys.executable, str(repo_root / "bench" / "bench_real_import.py"), "--corpus", str(corpus_dir),
-         "--only", "Sphere2.X", "--repeat", "1"],
-        capture_output=True, text=True, timeout=300, cwd=repo_root)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    out = proc.stdout
+    out = _real_file_bench(repo_root, corpus_dir, "Sphere2.X")
     assert "CPU seconds (process_time)" in out
     fbx = r" +\d+\.\d{3}" if HAS_CPP_FBX else r" +n/a"
     assert re.search(rf"^Sphere2\.X +\d+ +\d+\.\d{{3}}{fbx} +\d+\.\d{{3}} ", out, re.M), out
@@ -71,10 +76,6 @@ def test_real_file_benchmark_runs_on_one_corpus_file(repo_root, corpus_dir):
 def test_real_file_benchmark_gives_fbx_every_animation_set(repo_root, corpus_dir):
     # Testwuson.X has three AnimationSets: the FBX the C++ importer reads holds all three (the
     # scene's animation alone would be the set that plays, a third of the keys).
-    proc = subprocess.run(
-        [sys.executable, str(repo_root / "bench" / "bench_real_import.py"), "--corpus", str(corpus_dir),
-         "--only", "Testwuson.X", "--repeat", "1"],
-        capture_output=True, text=True, timeout=300, cwd=repo_root)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = _real_file_bench(repo_root, corpus_dir, "Testwuson.X")
     assert "(Testwuson.X: 3 AnimationSets, 3 actions after the FBX import (every set as an AnimStack))" \
-        in proc.stdout, proc.stdout
+        in out, out
