@@ -377,8 +377,7 @@ class TextLexer:
         return tok
 
     def next(self) -> tuple:
-        if self._tokens is not None:
-            return self._next_bulk()
+        """The next token, read from the data (a bulk lexer has ``_next_bulk`` bound over this)."""
         if self.pending:
             return self.pending.pop()
         data = self.data
