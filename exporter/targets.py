@@ -73,25 +73,25 @@ def imported_scale(scene) -> float | None:
     return float(value) if isinstance(value, (int, float)) and value > 0 else None
 
 
-def target_values(key: str, imported_scale: float | None = None) -> dict[str, object]:
+def target_values(key: str, file_scale: float | None = None) -> dict[str, object]:
     """The value of every controlled option for target ``key`` (the defaults unless it overrides).
 
-    ``imported_scale``: the Scale the scene's first ``.x`` file was imported at, when it came
-    from one. Every target then writes that file back at its own size: a target's scale (the
-    Irrlicht / Luanti target's 10) is for models made in Blender at one unit a node, and would
-    make an imported Luanti model ten times its size."""
+    ``file_scale``: the Scale the scene's first ``.x`` file was imported at, when it came from
+    one (:func:`imported_scale`). Every target then writes that file back at its own size: a
+    target's scale (the Irrlicht / Luanti target's 10) is for models made in Blender at one unit
+    a node, and would make an imported Luanti model ten times its size."""
     if key not in BY_KEY:
         raise ValueError(f"unknown export target {key!r}: expected one of {', '.join(BY_KEY)}")
     defaults = ExportOptions()
     values = {name: getattr(defaults, name) for name in CONTROLLED}
     values.update(BY_KEY[key].overrides)
-    if imported_scale is not None and imported_scale > 0:
-        values["global_scale"] = 1.0 / float(imported_scale)
+    if file_scale is not None and file_scale > 0:
+        values["global_scale"] = 1.0 / float(file_scale)
     return values
 
 
-def options_for(key: str, imported_scale: float | None = None, **changes) -> ExportOptions:
+def options_for(key: str, file_scale: float | None = None, **changes) -> ExportOptions:
     """ExportOptions of target ``key``, with ``changes`` (the user's own choices) on top;
-    ``imported_scale`` as :func:`target_values` takes it."""
-    values = target_values(key, imported_scale)
+    ``file_scale`` as :func:`target_values` takes it."""
+    values = target_values(key, file_scale)
     return dataclasses.replace(ExportOptions(), target=key, **{**values, **changes})

@@ -109,12 +109,10 @@ def test_a_scene_imported_from_x_keeps_its_size_with_every_target(addon, clean_s
     addon.ui.operators._apply_target(op, bpy.context)
     assert op.global_scale == 1.0
     out = xdir / "out.x"
-    result = mod(addon, "exporter").export_file(bpy.context, str(out),
-                                                 mod(addon, "exporter.targets").options_for("IRRLICHT", 1.0))
+    result = exporter.export_file(bpy.context, str(out), targets.options_for("IRRLICHT", 1.0))
     assert not any("Scale" in w for w in result.warnings)
     assert xfile_core.read_file(out).all_meshes()[0].positions[:, 0].max() == pytest.approx(17.7)
-    result = mod(addon, "exporter").export_file(bpy.context, str(out),
-                                                 mod(addon, "exporter.targets").options_for("IRRLICHT"))
+    result = exporter.export_file(bpy.context, str(out), targets.options_for("IRRLICHT"))
     assert any("imported from .x at Scale 1 and is exported at Scale 10: what came from that file is "
                "written 10 times its size" in w and "Luanti" in w for w in result.warnings)
     capfd.readouterr()
@@ -123,7 +121,7 @@ def test_a_scene_imported_from_x_keeps_its_size_with_every_target(addon, clean_s
     assert xfile_core.read_file(converted).all_meshes()[0].positions[:, 0].max() == pytest.approx(17.7)
     assert "times its size" not in capfd.readouterr().err
     # A scene made in Blender (no .x import) is written at the target's Scale 10.
-    assert mod(addon, "exporter.targets").options_for("IRRLICHT").global_scale == 10.0
+    assert targets.options_for("IRRLICHT").global_scale == 10.0
 
 
 def names_scene() -> None:
