@@ -156,6 +156,34 @@ def _long_run(data: bytes, pos: int) -> tuple[int, bytes] | None:
     return end, spaced
 
 
+# '#' looked at one by one before the search turns to '.#' (a file of '#' comments).
+_HASHES_SEEN = 64
+
+
+def _has_special_value(data: bytes, start: int) -> bool:
+    """Whether ``data`` from ``start`` holds an MSVC special value (``1.#QNAN0``, ``1.#IND00``).
+
+    Most files have no '#' at all, and ``find`` of one byte is memchr, 15x faster than finding
+    ``.#`` in text that is a tenth dots (about 10% of reading a large text file). After a few
+    '#' that are not such values (comments) the search goes on for ``.#``: linear either way.
+    """
+    at = data.find(b"#", start)
+    for _ in range(_HASHES_SEEN):
+        if at < 0:
+            return False
+        if at > start and data[at - 1] == 0x2E and _SPECIAL_TAIL.match(data, at):
+            return True
+        at = data.find(b"#", at + 1)
+    if at < 0:
+        return False
+    at = data.find(b".#", max(at - 1, start))
+    while at >= 0:
+        if _SPECIAL_TAIL.match(data, at + 1):
+            return True
+        at = data.find(b".#", at + 2)
+    return False
+
+
 # Runs up to this many bytes (a small mesh's vertices or faces) join the short ones in one
 # parse; longer ones are parsed alone, so their spaced copies are freed at once.
 _JOINED_RUN = 65536
@@ -169,11 +197,8 @@ def _bulk_tokens(data: bytes, start: int, words: dict, pairs: bool = True) -> tu
     thousand. Runs keep the dtypes the token-by-token lexer gives them (an integer tail
     after a run's last decimal point is int64), so both paths build the same tree.
     """
-    special = data.find(b".#", start)
-    while special >= 0:
-        if _SPECIAL_TAIL.match(data, special + 1):
-            return None
-        special = data.find(b".#", special + 2)
+    if _has_special_value(data, start):
+        return None
     tokens: list = []
     runs: list = []  # (index in tokens, start, end, the run's arrays when parsed already)
     pos = start

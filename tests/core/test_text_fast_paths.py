@@ -99,6 +99,30 @@ def test_files_the_bulk_pass_does_not_cover_use_the_token_path():
     assert any("1 MSVC special values" in w for w in doc.warnings)
 
 
+def _special_by_search(data: bytes, start: int) -> bool:
+    at = data.find(b".#", start)
+    while at >= 0:
+        if TL._SPECIAL_TAIL.match(data, at + 1):
+            return True
+        at = data.find(b".#", at + 2)
+    return False
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from([b"#", b".#", b"1.#QNAN0", b"-1.#IND00", b"# comment\n", b"0.5", b" ", b"."]),
+                max_size=200), st.integers(0, 5))
+def test_special_values_are_found_as_a_search_for_dot_hash_finds_them(parts, start):
+    """The '#'-first search (and its turn to '.#' after many comments) finds what '.#' finds."""
+    data = b"".join(parts)
+    assert TL._has_special_value(data, start) == _special_by_search(data, start)
+
+
+def test_a_special_value_after_many_comments_is_found():
+    data = b"# c\n" * (TL._HASHES_SEEN + 5) + b"1.5;1.#INF0;"
+    assert TL._has_special_value(data, 0)
+    assert not TL._has_special_value(data.replace(b".#", b". #"), 0)
+
+
 def test_names_that_start_with_digits_read_alike_on_both_paths():
     data = MESH.replace(b"Mesh Box", b"Mesh 3dsBox_1.5e3")
     assert TL._bulk_tokens(data, 16, {}) is not None
