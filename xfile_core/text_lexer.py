@@ -130,10 +130,17 @@ _RUN_TO_SPACED = bytes(
 )
 
 
+# The largest window ``_long_run`` translates at once: the last window of a run is mostly past
+# its end, so doubling without a bound translated up to twice the file (skinned 1M text: 400 of
+# 1,300 ms); a bound of 256 KiB wastes at most that much per run, in a few calls more.
+_WINDOW_CAP = 1 << 18
+
+
 def _long_run(data: bytes, pos: int) -> tuple[int, bytes] | None:
     """``run_end`` for a long run, and the run with spaces for separators, by translating
-    windows that double in size: the bytes are seen once, by ``bytes.translate``, which both
-    checks them and readies them for numpy. None when the run is a name."""
+    windows that double in size up to ``_WINDOW_CAP``: the bytes are seen once, by
+    ``bytes.translate``, which both checks them and readies them for numpy. None when the
+    run is a name."""
     pieces = []
     window, at = 2 * _LONG_RUN, pos
     while True:
@@ -145,7 +152,7 @@ def _long_run(data: bytes, pos: int) -> tuple[int, bytes] | None:
             break
         pieces.append(piece)
         at += window
-        window *= 2
+        window = min(2 * window, _WINDOW_CAP)
     spaced = b"".join(pieces)
     if end < len(data) and data[end] in _NAME_BYTES:
         cut = spaced.rfind(b" ")

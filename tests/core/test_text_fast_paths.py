@@ -170,6 +170,34 @@ def test_runs_of_a_small_mesh_join_the_one_parse(monkeypatch):
     assert numbers[0][:3].tolist() == [0.25, -0.5, 0.125] and numbers[1][:4].tolist() == [3, 0, 1, 2]
 
 
+def _run_by_definition(data: bytes, pos: int):
+    """Where a run of number bytes from ``pos`` ends, and its bytes with spaces for separators,
+    backed off to its last separator when a name's byte follows it; None when none is left."""
+    end = pos
+    while end < len(data) and data[end] in TL._RUN_SET:
+        end += 1
+    spaced = data[pos:end].translate(TL._RUN_TO_SPACED)
+    if end < len(data) and data[end] in TL._NAME_BYTES:
+        cut = spaced.rfind(b" ")
+        if cut < 0:
+            return None
+        end, spaced = pos + cut + 1, spaced[: cut + 1]
+    return end, spaced
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 40_000), st.sampled_from([b"}", b"x1", b"", b"\x01", b"Name"]),
+       st.sampled_from([4096, 8192, 1 << 18]))
+def test_a_long_run_ends_where_its_number_bytes_end_whatever_the_windows(length, after, cap):
+    """The windows ``_long_run`` translates (doubling up to ``_WINDOW_CAP``) give the run's end
+    and spaced bytes exactly, wherever the end falls among them."""
+    body = (b"1.250000;-2.5,\n" * (length // 16 + 1))[:length]
+    data = b"xof " + body + after + b" tail"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(TL, "_WINDOW_CAP", cap)
+        assert TL._long_run(data, 4) == _run_by_definition(data, 4)
+
+
 def test_a_joined_run_keeps_its_large_integers_exact():
     """Integers of 2**53 and more after a longer run's decimals are int64 as the run alone
     gives them, not rounded through the floats of the joined parse."""
