@@ -75,6 +75,15 @@ def _decimals(text: bytes) -> int:
     return k
 
 
+def _words(b: np.ndarray) -> int:
+    """How many space-separated words the bytes ``b`` hold (a count without the list of
+    ``split``: the integers before a run's decimals can be a SkinWeights' thirty thousand)."""
+    if not len(b):
+        return 0
+    word = b != 32
+    return int(word[0]) + int(np.count_nonzero(word[1:] & ~word[:-1]))
+
+
 def fixed_point(text: bytes) -> np.ndarray | None:
     """Numbers written with one count of decimals (``%f``: ``-0.250000``), read as integers.
 
@@ -101,8 +110,8 @@ def fixed_point(text: bytes) -> np.ndarray | None:
     if ints is None:
         return None
     # Integers before the first decimal (no dot, so unscaled); each later number holds one dot.
-    head = text[: text.rfind(b" ", 0, first) + 1].split()
-    lead = len(head)
+    head_end = text.rfind(b" ", 0, first) + 1
+    lead = _words(b[:head_end])
     if len(ints) != lead + len(dots) or not len(dots):
         return _mixed_decimals(text, b, ints, k)  # integers between the decimals (IndexedColor)
     if int(np.abs(ints).max()) >= 2**53:
@@ -110,8 +119,8 @@ def fixed_point(text: bytes) -> np.ndarray | None:
     out = ints / 10.0**k
     if lead:
         out[:lead] = ints[:lead]
-        if b" -0 " in b" " + text[:first]:
-            out[[i for i, word in enumerate(head) if word == b"-0"]] = -0.0
+        if text.startswith(b"-0 ") or text.find(b" -0 ", 0, head_end) >= 0:
+            out[[i for i, word in enumerate(text[:head_end].split()) if word == b"-0"]] = -0.0
     zeros = np.flatnonzero(ints[lead:] == 0)
     if len(zeros):  # '-0.000000' is negative zero: look at the bytes before its dot
         at = dots[zeros]

@@ -145,6 +145,21 @@ def test_fixed_point_is_bit_identical_to_float_parsing():
     assert spaced[1].tolist() == [0, 2, 11, 13, 23]
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from([b"0", b"-0", b"7", b"-12", b"30000"]), max_size=30),
+       st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=1, max_size=30),
+       st.sampled_from([b" ", b"  ", b"   "]))
+def test_integers_before_fixed_point_decimals_stay_integers(head, decimals, gap):
+    """However many integers (``-0`` among them) and spaces lead, the decimals read as a float
+    parser reads them, or not at all."""
+    text = gap.join(head + [b"%.6f" % v for v in decimals]) + b" "
+    if text.startswith(b" "):
+        text = text.lstrip()
+    fixed = TN.fixed_point(text)
+    plain = np.fromstring(text, dtype=np.float64, sep=" ")
+    assert fixed is None or fixed.tobytes() == plain.tobytes()
+
+
 @pytest.mark.parametrize("text", [b"1.5 2.25 ", b"1.500000 2.5 ", b"1.500000e3 ", b"1.500000 5. "])
 def test_fixed_point_refuses_what_it_cannot_read_exactly(text):
     assert TN.fixed_point(text) is None
