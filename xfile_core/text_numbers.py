@@ -84,6 +84,37 @@ def _words(b: np.ndarray) -> int:
     return int(word[0]) + int(np.count_nonzero(word[1:] & ~word[:-1]))
 
 
+def _lanes(byte: int, lanes: range) -> int:
+    return sum(byte << 8 * j for j in lanes)
+
+
+def _k_digits_then_space(b: np.ndarray, dots: np.ndarray, k: int) -> bool:
+    """Whether every dot in ``b`` (the bytes, ``dots`` their '.' positions, the last one at
+    least k + 2 bytes before the end) is followed by exactly k digits and then a space.
+
+    For k <= 6 the 8 bytes from each dot are read as one little-endian uint64 (a view with a
+    stride of one byte) and tested lane by lane with masks: a byte is a digit when its high
+    nibble is 3 and its low nibble plus 6 carries nothing into bit 4. One gather and a few
+    passes over the dots, twice as fast as gathering (dots, k + 2) byte rows. Dots too
+    near the end for 8 bytes, and longer decimals, take the byte rows.
+    """
+    fits = len(b) - 7
+    head = np.searchsorted(dots, fits) if k <= 6 and fits > 0 else 0
+    if head:
+        words = np.ndarray((fits,), "<u8", buffer=b, strides=(1,))[dots[:head]]
+        digits = range(1, k + 1)
+        shape = _lanes(0xF0, digits) | 0xFF << 8 * (k + 1)
+        if not ((words & np.uint64(shape)) == np.uint64(_lanes(0x30, digits) | 0x20 << 8 * (k + 1))).all():
+            return False
+        np.bitwise_and(words, np.uint64(_lanes(0x0F, digits)), out=words)  # in place: one array
+        words += np.uint64(_lanes(0x06, digits))
+        if (words & np.uint64(_lanes(0x10, digits))).any():
+            return False
+    rows = np.lib.stride_tricks.as_strided(b, (len(b) - k - 1, k + 2), (1, 1))[dots[head:]]
+    # uint8: bytes below '0' wrap round to large values
+    return not (((rows[:, 1 : k + 1] - 48) > 9).any() or (rows[:, k + 1] != 32).any())
+
+
 def fixed_point(text: bytes) -> np.ndarray | None:
     """Numbers written with one count of decimals (``%f``: ``-0.250000``), read as integers.
 
@@ -101,11 +132,8 @@ def fixed_point(text: bytes) -> np.ndarray | None:
     dots = np.flatnonzero(b == 46)
     if dots[-1] + k + 1 >= len(b):
         return None
-    # Every dot is followed by exactly k digits and then a space: the k + 2 bytes from each
-    # dot, gathered as rows of a strided view of the text.
-    rows = np.lib.stride_tricks.as_strided(b, (len(b) - k - 1, k + 2), (1, 1))[dots]
-    if ((rows[:, 1 : k + 1] - 48) > 9).any() or (rows[:, k + 1] != 32).any():
-        return None  # uint8: bytes below '0' wrap round to large values
+    if not _k_digits_then_space(b, dots, k):
+        return None
     ints = parse_spaced(text.translate(None, b"."), np.int64)
     if ints is None:
         return None

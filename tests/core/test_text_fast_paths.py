@@ -160,6 +160,34 @@ def test_integers_before_fixed_point_decimals_stay_integers(head, decimals, gap)
     assert fixed is None or fixed.tobytes() == plain.tobytes()
 
 
+def _decimals_check_against_the_bytes(text: bytes, k: int) -> bool:
+    """``_k_digits_then_space`` on ``text``, asserted equal to reading the bytes after each dot."""
+    b = np.frombuffer(text, np.uint8)
+    dots = np.flatnonzero(b == 46)
+    dots = dots[dots + k + 1 < len(b)]
+    expected = all(text[d + 1 : d + k + 1].isdigit() and text[d + k + 1] == 32 for d in dots.tolist())
+    assert TN._k_digits_then_space(b, dots, k) == expected
+    return expected
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.binary(max_size=80).map(lambda raw: bytes(b"0123456789.e+- :?/"[c % 18] for c in raw) + b"9" * 10),
+       st.integers(1, 9))
+def test_the_decimals_check_reads_every_dot_as_the_bytes_say(text, k):
+    """The uint64 lanes and the byte rows agree with reading the bytes after each dot."""
+    _decimals_check_against_the_bytes(text, k)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 9), st.lists(st.floats(-1e5, 1e5, allow_nan=False), min_size=1, max_size=40),
+       st.integers(0, 400), st.sampled_from(b"0 .-e5:?/"))
+def test_the_decimals_check_finds_one_byte_changed_among_well_formed_decimals(k, values, where, byte):
+    text = b" ".join(b"%.*f" % (k, v) for v in values) + b" "
+    at = where % len(text)
+    assert _decimals_check_against_the_bytes(text, k)
+    _decimals_check_against_the_bytes(text[:at] + bytes([byte]) + text[at + 1 :], k)
+
+
 @pytest.mark.parametrize("text", [b"1.5 2.25 ", b"1.500000 2.5 ", b"1.500000e3 ", b"1.500000 5. "])
 def test_fixed_point_refuses_what_it_cannot_read_exactly(text):
     assert TN.fixed_point(text) is None
