@@ -14,12 +14,12 @@ Where the time goes (cProfile, 1M-triangle grid):
   - text read (93 MB): parsing numbers is 55-60%. numpy's float parser reads ~120 MB/s, its
     integer parser three times that, so ``%f`` decimals (what our writer and most exporters
     write) are read as integers with the dots deleted and divided by 10**6, bit for bit the
-    float parse (text_lexer._fixed_point): that part of the parse takes about half as long,
-    but the checks that make it exact (every dot k digits before a separator) are numpy
-    passes of their own, so the run as a whole is ~1.25x faster. Byte passes over the text
-    (finding a run's end, separators to spaces, deleting dots) are 15-20%; the decode into
-    the model (faces copied out of the rows) about 10%. Text reading stays near Assimp's
-    speed, short of 1.5x: what is left is numpy's own parsers.
+    float parse (text_numbers.fixed_point): that part of the parse takes about half as long;
+    the check that makes it exact (every dot k digits before a space) reads the 8 bytes from
+    each dot as one uint64. numpy's ``fromstring`` is now half of the read (0.54 of 1.11 s
+    on the skinned text), the byte passes (a run's end and separators to spaces in one
+    ``translate`` of 256 KiB windows, deleting dots) about a sixth, the rest small: text
+    reads at 1.76x / 1.81x Assimp's speed (grid / skinned, 2026-12-24).
   - binary write: ``encode_scene`` (model to tree) about 40%, the bytes 25% (number lists
     now go to the file as array views rather than ``tobytes`` copies), the file system the
     rest (replacing the old file frees its blocks).
