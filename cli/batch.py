@@ -76,10 +76,11 @@ def _run(args: argparse.Namespace, items: list[Task | Record], tasks: list[Task]
     records: list[Record] = []
 
     def done(rec: Record) -> None:
-        records.append(rec)
-        progress.clear()
-        print_record(rec, args.verbose)
-        progress.step(rec)
+        with interrupt.deferred():  # a file counted is a file printed
+            records.append(rec)
+            progress.clear()
+            print_record(rec, args.verbose)
+            progress.step(rec)
 
     pool = None
     try:

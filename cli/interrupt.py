@@ -15,7 +15,7 @@ import threading
 
 EXIT_CODE = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
 
-_state = {"interrupted": False}
+_state = {"interrupted": False, "deferring": False, "pending": False}
 
 
 def interrupted() -> bool:
@@ -31,14 +31,35 @@ def check() -> None:
 
 def _handler(signum, frame) -> None:
     _state["interrupted"] = True
+    if _state["deferring"]:
+        _state["pending"] = True
+        return
     raise KeyboardInterrupt
+
+
+class deferred:
+    """Hold a Ctrl-C that comes inside the block until the block ends, then raise it.
+
+    For steps that must happen whole or not at all: a finished file counted but its line not
+    printed would make ``interrupted after N`` disagree with the lines shown."""
+
+    def __enter__(self):
+        self.outer = _state["deferring"]
+        _state["deferring"] = True
+        return self
+
+    def __exit__(self, *exc) -> None:
+        _state["deferring"] = self.outer
+        if not self.outer and _state["pending"]:
+            _state["pending"] = False
+            raise KeyboardInterrupt
 
 
 class Handling:
     """Install the SIGINT handler for one run (main thread only) and put the previous one back."""
 
     def __enter__(self):
-        _state["interrupted"] = False
+        _state.update(interrupted=False, deferring=False, pending=False)
         self.previous = None
         if threading.current_thread() is threading.main_thread():
             self.previous = signal.signal(signal.SIGINT, _handler)

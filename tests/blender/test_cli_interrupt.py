@@ -9,6 +9,8 @@ Ctrl-C gives it."""
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import json
 import os
 import shutil
@@ -130,3 +132,30 @@ def test_a_file_finished_as_ctrl_c_came_is_reported(repo_root, sample_x, xdir):
     assert [ln for ln in err.splitlines() if ln.startswith("interrupted")] == ["interrupted after 2 of 3"]
     assert "finished as the batch was stopped" in err
     assert sorted(p.name for p in out.iterdir()) == ["m0.fbx", "m1.fbx"]
+
+
+def test_a_file_counted_by_the_batch_is_a_file_printed(addon, monkeypatch, capsys):
+    """A Ctrl-C between counting a finished file and printing its line (with two workers it
+    came so) still prints the line: ``interrupted after N`` matches the lines shown."""
+    batch = importlib.import_module(f"{addon.__name__}.cli.batch")
+    interrupt = importlib.import_module(f"{addon.__name__}.cli.interrupt")
+    real = batch.print_record
+    calls = []
+
+    def print_after_a_ctrl_c(rec, verbose=False):
+        calls.append(rec.input)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)  # the record is counted already; its line comes next
+        real(rec, verbose)
+
+    monkeypatch.setattr(batch, "print_record", print_after_a_ctrl_c)
+    items = [batch.Record(f"m{i}.x", f"m{i}.fbx", "ok") for i in range(4)]
+    args = argparse.Namespace(jobs=1, timeout=None, blender=None, verbose=False, report=None,
+                              asset_library=None)
+    with interrupt.Handling():
+        rc = batch._run(args, items, [])
+    got = capsys.readouterr()
+    assert rc == interrupt.EXIT_CODE
+    shown = [line for line in got.out.splitlines() if line.startswith("ok ")]
+    assert shown == ["ok m0.x -> m0.fbx", "ok m1.x -> m1.fbx"]
+    assert got.err.strip().splitlines()[-1] == f"interrupted after {len(shown)} of 4"
