@@ -79,6 +79,9 @@ class BinaryLexer:
         self.float_dtype = np.dtype("<f4") if float_size == 32 else np.dtype("<f8")
         self._pairs: dict[tuple[int, int, int, int], np.dtype] = {}  # structured views of list pairs
 
+    def finish(self) -> None:
+        """Nothing to drop after the parse (see ``TextLexer.finish``)."""
+
     def error(self, message: str, offset: int) -> XFileError:
         return XFileError(message, source=self.source, offset=offset + self.base)
 

@@ -21,7 +21,10 @@ from .tree import Document
 
 def _parse(lexer, header, registry, source: str) -> Document:
     doc = Document(header=header, registry=registry, source=source, error_at=lexer.error)
-    Parser(lexer, registry, doc).parse_document()
+    try:
+        Parser(lexer, registry, doc).parse_document()
+    finally:
+        lexer.finish()
     return doc
 
 

@@ -380,6 +380,14 @@ class TextLexer:
             self.next = self._next_bulk
         self._line_ends: np.ndarray | None = None
 
+    def finish(self) -> None:
+        """Drop what only the parse needs: the tokens, and ``next`` bound over the instance.
+        That binding is a reference cycle, which kept the lexer (the file's bytes and every
+        token) alive after the read until the garbage collector ran: through a whole import,
+        128 MB more at the peak of a large text file. ``error`` still works."""
+        self.__dict__.pop("next", None)
+        self._tokens = self._run_ends = None
+
     @property
     def is_bulk(self) -> bool:
         """Whether the whole data was tokenized at once."""

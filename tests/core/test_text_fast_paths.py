@@ -7,12 +7,16 @@ Clean files are tokenized in one pass with all numbers parsed at once, and long 
 
 from __future__ import annotations
 
+import gc
+import weakref
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from xfile_core import XFileError, read_tree_bytes
+from xfile_core import XFileError, read_bytes, read_tree_bytes
+from xfile_core import reader as R
 from xfile_core import text_lexer as TL
 from xfile_core import text_numbers as TN
 from xfile_core.tree import Rows
@@ -344,3 +348,26 @@ def test_exact_decimals_reads_what_exporters_write(text):
                                   b"1234567890123456", b"1e23", b"1e-23", b"1.5 x"])
 def test_exact_decimals_declines_what_it_cannot_read_exactly(text):
     assert TN.exact_decimals(text) is None
+
+
+@pytest.mark.parametrize("bulk", [True, False])
+def test_the_file_is_freed_when_the_read_returns_not_when_the_collector_runs(monkeypatch, bulk):
+    """No reference cycle keeps the lexer (the file's bytes and every token) after the read:
+    an import that follows must not carry the whole file through its peak."""
+    lexers = []
+
+    class Recorded(TL.TextLexer):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **{**kwargs, "bulk": bulk})
+            lexers.append(weakref.ref(self))
+
+    monkeypatch.setattr(R, "TextLexer", Recorded)
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        scene = read_bytes(MESH)
+        assert lexers and all(ref() is None for ref in lexers)
+    finally:
+        if was_enabled:
+            gc.enable()
+    assert len(scene.frames[0].meshes[0].positions) == 4
