@@ -383,8 +383,8 @@ class TextLexer:
     def finish(self) -> None:
         """Drop what only the parse needs: the tokens, and ``next`` bound over the instance.
         That binding is a reference cycle, which kept the lexer (the file's bytes and every
-        token) alive after the read until the garbage collector ran: through a whole import,
-        128 MB more at the peak of a large text file. ``error`` still works."""
+        token) alive after the read until the garbage collector ran, through a whole import
+        (the 1M skinned text: a peak of 846 MB instead of 624). ``error`` still works."""
         self.__dict__.pop("next", None)
         self._tokens = self._run_ends = None
 
