@@ -377,7 +377,7 @@ class TextLexer:
         self._index = 0
         if self._tokens is not None:
             self._last = len(self._tokens) - 1
-            self.next = self._next_bulk
+            self.next = self._next_bulk  # no check per token; a cycle that ``finish`` breaks
         self._line_ends: np.ndarray | None = None
 
     def finish(self) -> None:
@@ -390,7 +390,7 @@ class TextLexer:
 
     @property
     def is_bulk(self) -> bool:
-        """Whether the whole data was tokenized at once."""
+        """Whether the whole data was tokenized at once (asked before ``finish``)."""
         return self._tokens is not None
 
     def error(self, message: str, offset: int) -> XFileError:
