@@ -82,14 +82,18 @@ def test_ctrl_c_with_two_workers(repo_root, sample_x, xdir):
     report = xdir / "report.json"
     cmd = [sys.executable, str(repo_root / "scripts" / "x_convert.py"), "--jobs", "2", "--to", ".fbx",
            "--out-dir", str(out), "--report", str(report), str(src)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    # Unbuffered bytes: a text stream's readline reads ahead, and what it holds then never
+    # reaches communicate() (which reads the pipe itself), losing an 'ok' line that came with
+    # the first. A raw stream's readline takes the bytes of one line only.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, bufsize=0,
                             start_new_session=True)
     first = ""
     while not first.startswith("ok "):  # Blender may print its own start-up lines first
-        first = proc.stdout.readline()
-        assert first, proc.stderr.read()
+        line = proc.stdout.readline()
+        assert line, proc.stderr.read().decode(errors="replace")
+        first = line.decode(errors="replace")
     os.killpg(proc.pid, signal.SIGINT)
-    rest, err = proc.communicate(timeout=300)
+    rest, err = (part.decode(errors="replace") for part in proc.communicate(timeout=300))
     ok = [first] + [ln for ln in rest.splitlines() if ln.startswith("ok ")]
     assert proc.returncode == 130, err
     said = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
