@@ -46,6 +46,28 @@ def interrupting(fn, on_call: int):
     return wrapped
 
 
+def started_until_ok(cmd: list[str], env: dict | None = None) -> tuple[subprocess.Popen, str]:
+    """``cmd`` started in a process group of its own, and its first ``ok`` line once printed.
+
+    Its output is read as unbuffered bytes: a text stream's readline reads ahead, and what it
+    holds then never reaches communicate() (which reads the pipe itself), losing an ``ok`` line
+    that came with the first. A raw stream's readline takes the bytes of one line only."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, bufsize=0,
+                            start_new_session=True, env=env)
+    first = ""
+    while not first.startswith("ok "):  # Blender may print its own start-up lines first
+        line = proc.stdout.readline()
+        assert line, proc.stderr.read().decode(errors="replace")
+        first = line.decode(errors="replace")
+    return proc, first
+
+
+def rest_of(proc: subprocess.Popen) -> tuple[str, str]:
+    """The rest of ``proc``'s standard output and its standard error, once it has ended."""
+    out, err = proc.communicate(timeout=300)
+    return out.decode(errors="replace"), err.decode(errors="replace")
+
+
 def leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.startswith(".xtmp"))
 
@@ -82,18 +104,9 @@ def test_ctrl_c_with_two_workers(repo_root, sample_x, xdir):
     report = xdir / "report.json"
     cmd = [sys.executable, str(repo_root / "scripts" / "x_convert.py"), "--jobs", "2", "--to", ".fbx",
            "--out-dir", str(out), "--report", str(report), str(src)]
-    # Unbuffered bytes: a text stream's readline reads ahead, and what it holds then never
-    # reaches communicate() (which reads the pipe itself), losing an 'ok' line that came with
-    # the first. A raw stream's readline takes the bytes of one line only.
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, bufsize=0,
-                            start_new_session=True)
-    first = ""
-    while not first.startswith("ok "):  # Blender may print its own start-up lines first
-        line = proc.stdout.readline()
-        assert line, proc.stderr.read().decode(errors="replace")
-        first = line.decode(errors="replace")
+    proc, first = started_until_ok(cmd)
     os.killpg(proc.pid, signal.SIGINT)
-    rest, err = (part.decode(errors="replace") for part in proc.communicate(timeout=300))
+    rest, err = rest_of(proc)
     ok = [first] + [ln for ln in rest.splitlines() if ln.startswith("ok ")]
     assert proc.returncode == 130, err
     said = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
@@ -118,18 +131,13 @@ def test_a_file_finished_as_ctrl_c_came_is_reported(repo_root, sample_x, xdir):
     binary, env = stand_in_blender(xdir)
     cmd = [sys.executable, str(repo_root / "scripts" / "x_convert.py"), "--blender", str(binary),
            "--to", ".fbx", "--out-dir", str(out), str(src)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, env={**os.environ, **env, "STAND_IN_MUTE_ON": "m1.x"})
-    first = ""
-    while not first.startswith("ok "):
-        first = proc.stdout.readline()
-        assert first, proc.stderr.read()
+    proc, first = started_until_ok(cmd, {**os.environ, **env, "STAND_IN_MUTE_ON": "m1.x"})
     deadline = time.monotonic() + 120
     while not (out / "m1.fbx").exists():  # written and renamed; its record is held back
         assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
         time.sleep(0.1)
     os.killpg(proc.pid, signal.SIGINT)
-    rest, err = proc.communicate(timeout=300)
+    rest, err = rest_of(proc)
     assert proc.returncode == 130, err
     ok = [first.strip()] + [ln for ln in rest.splitlines() if ln.startswith("ok ")]
     assert ok == [f"ok {src / f'm{i}.x'} -> {out / f'm{i}.fbx'}" for i in (0, 1)]
